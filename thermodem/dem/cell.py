@@ -1,0 +1,53 @@
+"""Periodic orthorhombic cell: minimum-image branch vectors and homogeneous (affine) strain.
+
+The cell is passed to every kernel as an array of its three edge lengths (jax-md style: space
+functions take the box as an argument), so a cell that changes size needs no other bookkeeping.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, inline="always")
+def minimum_image(d: float, length: float) -> float:
+    """Component of a separation reduced to the nearest periodic image."""
+    return d - length * np.floor(d / length + 0.5)
+
+
+@njit(cache=True, inline="always")
+def wrap(x: float, length: float) -> float:
+    """Coordinate wrapped into [0, length)."""
+    y = x - length * np.floor(x / length)
+    if y >= length:  # floor rounding at the upper edge
+        y -= length
+    return y
+
+
+@njit(cache=True, inline="always")
+def shift_into(x: float, length: float) -> float:
+    """Wrap a coordinate that left [0, length) by less than one cell length (one step's drift)."""
+    if x >= length:
+        return x - length
+    if x < 0.0:
+        y = x + length
+        return y if y < length else 0.0  # x = -tiny rounds to length
+    return x
+
+
+@njit(cache=True, inline="always")
+def chunks(n: int) -> int:
+    """Number of work chunks for a parallel loop of n items (fixed, thread-count independent)."""
+    return max(1, min(64, n // 256))
+
+
+@njit(cache=True, inline="always")
+def chunk_bounds(c: int, nchunk: int, n: int):
+    return c * n // nchunk, (c + 1) * n // nchunk
+
+
+def affine_scale(x: np.ndarray, box: np.ndarray, factor: np.ndarray) -> None:
+    """Scale the cell and every position by `factor` per axis, in place (a homogeneous strain)."""
+    x *= factor
+    box *= factor

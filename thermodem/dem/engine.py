@@ -1,0 +1,451 @@
+"""The DEM engine: a `State` plus its neighbour list, contact history and forces.
+
+Python orchestrates (rebuilds, time step, measurements); Numba kernels do every per-particle and
+per-pair loop. The engine models only what is asked of it: ``mu == 0`` runs the frictionless
+kernel (no tangential history, no rotations); ``evaluate()`` computes forces at the current
+configuration with no time integration at all (the Fix case).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from thermodem.dem import neighbors as nb
+from thermodem.dem.contact import pair_forces
+from thermodem.dem.integrate import DAMPING_MODELS, gather_kick, run_steps
+from thermodem.dem.measure import contact_sums, coordination
+from thermodem.dem.state import ContactHistory, State
+
+
+class EngineError(RuntimeError):
+    """A run that cannot go on (unstable time step, bad input); the message names the remedy."""
+
+
+@dataclass
+class Damping:
+    model: str = "local"  # none | local | viscous (see integrate.py)
+    coefficient: float = 0.1
+    contact_normal: float = 0.0  # dashpot ratio of critical damping, normal
+    contact_tangential: float = 0.0  # dashpot ratio of critical damping, tangential
+
+
+# A Hertz contact is a small-strain theory; past this overlap/R* the result carries a warning,
+# past ten times it the run stops (a time step far too large, or a blow-up).
+HERTZ_OVERLAP_WARN = 0.05
+OVERLAP_ABORT = 0.5
+
+
+class Engine:
+    """Periodic Hertz–Mindlin DEM of one `State`.
+
+    Parameters: ``mu`` Coulomb friction (0 = frictionless kernel); ``damping``; ``skin`` the
+    Verlet skin [m] (default 0.1 mean diameter); ``dt_factor`` the safety factor on
+    sqrt(m_min / k_max); ``threads`` Numba threads (None = all).
+    """
+
+    def __init__(
+        self,
+        state: State,
+        history: ContactHistory | None = None,
+        mu: float = 0.0,
+        damping: Damping | None = None,
+        skin: float | None = None,
+        dt_factor: float = 0.2,
+        threads: int | None = None,
+    ) -> None:
+        if mu < 0 or not math.isfinite(mu):
+            raise EngineError(f"mu = {mu}: friction must be a finite number >= 0")
+        if not 0.0 < dt_factor <= 1.0:
+            raise EngineError(f"dt_factor = {dt_factor}: must be in (0, 1]")
+        self.state = state
+        self.damping = damping or Damping()
+        if self.damping.model not in DAMPING_MODELS:
+            raise EngineError(
+                f"damping model {self.damping.model!r}: one of {list(DAMPING_MODELS)}"
+            )
+        self.threads = threads
+        self.mu = float(mu)
+        self.dt_factor = float(dt_factor)
+        mat = state.material
+        self.E_star = mat.M
+        self.G_star = mat.G_star
+        self.skin = float(skin) if skin is not None else 0.2 * float(np.mean(state.radius0))
+        self.edot = np.zeros(3)
+        self._set_mass()
+        n = state.n
+        self.F = np.zeros((n, 3))
+        self.T = np.zeros((n, 3))
+        self.kp = np.zeros(n)
+        self.rebuilds = 0
+        self.omega0 = 0.0  # natural frequency of the mean contact, for viscous damping
+        self.steps = 0
+        self.warnings: list[str] = []
+        self._build(history)
+        self.evaluate()
+        self.update_dt()
+
+    # ----------------------------------------------------------------- set-up
+    def _set_mass(self) -> None:
+        s = self.state
+        self.mass = s.mass
+        self.inertia = s.inertia
+        self.inv_m = 1.0 / self.mass
+        self.inv_I = 1.0 / self.inertia
+
+    @property
+    def frictional(self) -> bool:
+        return self.mu > 0.0
+
+    @property
+    def _mu_kernel(self) -> float:
+        return self.mu if self.frictional else -1.0  # < 0 selects the frictionless kernel
+
+    def _threads(self):
+        if self.threads is not None:
+            numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
+
+    def _build(self, history: ContactHistory | None = None) -> None:
+        s = self.state
+        old = None
+        if history is not None and len(history):
+            old = _history_csr(history, s.n)
+        elif hasattr(self, "ptr"):
+            old = (self.ptr, self.pj, self.ft)
+        self.ptr, self.pi, self.pj = nb.build_half_list(s.x, s.radius, s.box, self.skin)
+        self.gptr, self.gidx, self.gsgn = nb.gather_list(s.n, self.pi, self.pj)
+        k = self.pj.shape[0]
+        if old is not None:
+            self.ft = nb.transfer_history(old[0], old[1], old[2], self.ptr, self.pj)
+        else:
+            self.ft = np.zeros((k, 3))
+        self.pf = np.zeros((k, 3))
+        self.pt = np.zeros((k, 3))
+        self.pkn = np.zeros(k)
+        self.x_ref = s.x.copy()
+        self.box_ref = s.box.copy()
+        self.r_ref = s.radius.copy()
+        self.cutoff = 2.0 * float(s.radius.max()) + self.skin
+        self.rebuilds += 1
+
+    def _skin_budget(self) -> float:
+        growth = float(np.max(self.state.radius - self.r_ref))
+        return self.skin - 2.0 * max(growth, 0.0)
+
+    def set_radii(self, radius: np.ndarray) -> None:
+        """Change every radius (heating); the list is rebuilt if the growth can close the skin.
+        Mass is unchanged (heating conserves mass)."""
+        radius = np.ascontiguousarray(radius, dtype=np.float64)
+        if radius.shape != self.state.radius.shape or not np.all(radius > 0):
+            raise EngineError("set_radii: radii must be positive, one per particle")
+        self.state.radius[:] = radius
+        if self._skin_budget() <= 0.25 * self.skin:
+            self._build()
+        self.evaluate()
+
+    def set_strain_rate(self, edot) -> None:
+        """Homogeneous strain rate of the cell per axis [1/s] (negative compresses)."""
+        self.edot[:] = edot
+
+    # ----------------------------------------------------------------- time step
+    def critical_dt(self, overlap: float | None = None) -> float:
+        """sqrt(m_min / k_max), k_max the Hertz tangent stiffness 2 E* sqrt(R* delta) at the
+        largest current overlap (or ``overlap`` if given and larger)."""
+        s = self.state
+        dmax = float(self._max_overlap())
+        if overlap is not None:
+            dmax = max(dmax, overlap)
+        rstar = 0.5 * float(s.radius.max())
+        if dmax <= 0.0:
+            dmax = 1e-6 * rstar
+        k = 2.0 * self.E_star * math.sqrt(rstar * dmax)
+        return math.sqrt(float(self.mass.min()) / k)
+
+    def _max_overlap(self) -> float:
+        if self.pkn.size == 0:
+            return 0.0
+        a = self.pkn.max() / (2.0 * self.E_star)  # contact radius sqrt(R* delta)
+        rstar = 0.5 * float(self.state.radius.max())
+        return a * a / rstar
+
+    def update_dt(self, overlap: float | None = None) -> float:
+        """Time step from the current stiffest contact, and the viscous-damping frequency
+        w0 = sqrt(k_mean / m_mean) from the mean contact (or ``overlap`` before contacts exist)."""
+        self.dt = self.dt_factor * self.critical_dt(overlap)
+        closed = self.pkn[self.pkn > 0.0]
+        if closed.size:
+            k = float(closed.mean())
+        else:
+            dref = overlap if overlap is not None else 1e-6 * float(self.state.radius.mean())
+            k = 2.0 * self.E_star * math.sqrt(0.5 * float(self.state.radius.mean()) * dref)
+        self.omega0 = math.sqrt(k / float(self.mass.mean()))
+        return self.dt
+
+    # ----------------------------------------------------------------- dynamics
+    def evaluate(self) -> None:
+        """Forces at the current configuration, no integration (tangential history is only
+        rotated into the current tangent plane)."""
+        self._threads()
+        s = self.state
+        d = self.damping
+        pair_forces(
+            s.x,
+            s.v,
+            s.omega,
+            s.radius,
+            s.box,
+            self.edot,
+            self.pi,
+            self.pj,
+            self.ft,
+            self.pf,
+            self.pt,
+            self.pkn,
+            self.E_star,
+            self.G_star,
+            self._mu_kernel,
+            0.0,
+            0.0,
+            0.0,
+            self.mass,
+        )
+        gather_kick(
+            s.v,
+            s.omega,
+            self.F,
+            self.T,
+            self.kp,
+            self.gptr,
+            self.gidx,
+            self.gsgn,
+            self.pf,
+            self.pt,
+            self.pkn,
+            s.radius,
+            self.inv_m,
+            self.inv_I,
+            self.mass,
+            self.inertia,
+            0.0,
+            DAMPING_MODELS[d.model],
+            d.coefficient,
+            self.omega0,
+            self.frictional,
+            False,
+        )
+
+    def run(self, nsteps: int) -> None:
+        """Advance ``nsteps`` velocity-Verlet steps at the current dt and strain rate."""
+        self._threads()
+        s = self.state
+        d = self.damping
+        model = DAMPING_MODELS[d.model]
+        left = int(nsteps)
+        while left > 0:
+            done, rebuild = run_steps(
+                left,
+                s.x,
+                s.v,
+                s.omega,
+                self.F,
+                self.T,
+                self.kp,
+                s.radius,
+                s.box,
+                self.edot,
+                self.x_ref,
+                self.box_ref,
+                self.pi,
+                self.pj,
+                self.gptr,
+                self.gidx,
+                self.gsgn,
+                self.ft,
+                self.pf,
+                self.pt,
+                self.pkn,
+                self.inv_m,
+                self.inv_I,
+                self.mass,
+                self.inertia,
+                self.E_star,
+                self.G_star,
+                self._mu_kernel,
+                self.dt,
+                model,
+                d.coefficient,
+                self.omega0,
+                d.contact_normal,
+                d.contact_tangential,
+                self._skin_budget(),
+                self.cutoff,
+            )
+            left -= done
+            self.steps += done
+            s.step += done
+            s.time += done * self.dt
+            if rebuild:  # the step has drifted; its forces need the new list
+                self._build()
+                pair_forces(
+                    s.x,
+                    s.v,
+                    s.omega,
+                    s.radius,
+                    s.box,
+                    self.edot,
+                    self.pi,
+                    self.pj,
+                    self.ft,
+                    self.pf,
+                    self.pt,
+                    self.pkn,
+                    self.E_star,
+                    self.G_star,
+                    self._mu_kernel,
+                    self.dt,
+                    d.contact_normal,
+                    d.contact_tangential,
+                    self.mass,
+                )
+                gather_kick(
+                    s.v,
+                    s.omega,
+                    self.F,
+                    self.T,
+                    self.kp,
+                    self.gptr,
+                    self.gidx,
+                    self.gsgn,
+                    self.pf,
+                    self.pt,
+                    self.pkn,
+                    s.radius,
+                    self.inv_m,
+                    self.inv_I,
+                    self.mass,
+                    self.inertia,
+                    self.dt,
+                    model,
+                    d.coefficient,
+                    self.omega0,
+                    self.frictional,
+                    True,
+                )
+        self._check_sane()
+
+    def _check_sane(self) -> None:
+        s = self.state
+        if not (np.all(np.isfinite(s.x)) and np.all(np.isfinite(s.v))):
+            raise EngineError(
+                f"non-finite positions or velocities after step {s.step}: the time step "
+                f"{self.dt:.3e} s is unstable; lower numerics.timestep_factor (now {self.dt_factor})"
+            )
+        rmax = self._max_overlap() / (0.5 * float(s.radius.max()))
+        if rmax > OVERLAP_ABORT:
+            raise EngineError(
+                f"overlap/R* = {rmax:.3f} > {OVERLAP_ABORT} at step {s.step}: the time step "
+                f"{self.dt:.3e} s is unstable or the strain rate too high; lower "
+                f"numerics.timestep_factor (now {self.dt_factor}) or the strain rate"
+            )
+
+    # ----------------------------------------------------------------- measurements
+    def measure(self) -> dict:
+        """Stress tensor (contact and kinetic parts), p, e, Z, energies, unbalanced force."""
+        s = self.state
+        sv, nc, ncont, un, ut, fsum, kl2, dmax = contact_sums(
+            s.x,
+            s.radius,
+            s.box,
+            self.pi,
+            self.pj,
+            self.pf,
+            self.ft,
+            self.E_star,
+            self.G_star,
+            self.frictional,
+        )
+        vol = s.volume
+        sigma = sv / vol
+        m = self.mass
+        sig_kin = np.einsum("p,pa,pb->ab", m, s.v, s.v) / vol
+        ke_p = 0.5 * (m * np.sum(s.v**2, axis=1) + self.inertia * np.sum(s.omega**2, axis=1))
+        ke = float(ke_p.sum())
+        z, zm, rattlers = coordination(nc)
+        fnet = np.sqrt(np.sum(self.F**2, axis=1))
+        ufr = float(np.mean(fnet)) / (fsum / ncont) if ncont else 0.0
+        if dmax > HERTZ_OVERLAP_WARN:
+            msg = (
+                f"max overlap/R* = {dmax:.3g} exceeds the Hertz small-strain range "
+                f"({HERTZ_OVERLAP_WARN}); results are outside the model's validity"
+            )
+            if msg not in self.warnings:
+                self.warnings.append(msg)
+        return {
+            "p": float(np.trace(sigma)) / 3.0,
+            "sigma": sigma,
+            "sigma_kinetic": sig_kin,
+            "p_kinetic": float(np.trace(sig_kin)) / 3.0,
+            "void_ratio": s.void_ratio(),
+            "n_contacts": int(ncont),
+            "Z": z,
+            "Z_mech": zm,
+            "rattler_fraction": rattlers,
+            "contacts_per_particle": nc,
+            "unbalanced_force_ratio": ufr,
+            "kinetic_energy": ke,
+            "kinetic_energy_loaded": float(ke_p[nc >= 2].sum()),  # rattlers excluded
+            "elastic_energy": un + ut,
+            "elastic_energy_normal": un,
+            "stiffness_dp_deps": kl2 / (3.0 * vol),  # dp/d(eps) under an affine strain eps
+            "max_overlap_ratio": float(dmax),
+            "mean_contact_force": fsum / ncont if ncont else 0.0,
+        }
+
+    def history(self) -> ContactHistory:
+        """The pairs in contact with their stored tangential force (for snapshots)."""
+        if not self.frictional:
+            return ContactHistory.empty()
+        keep = np.any(self.ft != 0.0, axis=1)
+        return ContactHistory(self.pi[keep].copy(), self.pj[keep].copy(), self.ft[keep].copy())
+
+    def contacts(self) -> dict[str, np.ndarray]:
+        """Per-contact arrays (i, j, overlap, normal force, force on i, branch) for snapshots."""
+        s = self.state
+        d = s.x[self.pj] - s.x[self.pi]
+        d -= s.box * np.floor(d / s.box + 0.5)
+        dist = np.sqrt(np.sum(d * d, axis=1))
+        delta = s.radius[self.pi] + s.radius[self.pj] - dist
+        c = delta > 0
+        return {
+            "i": self.pi[c].copy(),
+            "j": self.pj[c].copy(),
+            "overlap": delta[c],
+            "force_on_i": self.pf[c].copy(),
+            "branch": d[c],
+        }
+
+
+def _history_csr(h: ContactHistory, n: int):
+    """A ContactHistory as a CSR half list (rows sorted by j) for `transfer_history`."""
+    i = np.asarray(h.i, np.int64)
+    j = np.asarray(h.j, np.int64)
+    lo = np.minimum(i, j)
+    hi = np.maximum(i, j)
+    ft = np.where((i <= j)[:, None], h.ft, -h.ft)  # stored as the force on the lower index
+    order = np.lexsort((hi, lo))
+    lo, hi, ft = lo[order], hi[order], np.ascontiguousarray(ft[order])
+    ptr = np.zeros(n + 1, np.int64)
+    np.add.at(ptr, lo + 1, 1)
+    ptr = np.cumsum(ptr)
+    return ptr, hi, ft
+
+
+def timed(fn, *args, **kwargs):
+    """(result, seconds) of a call, for progress and provenance."""
+    t0 = time.perf_counter()
+    out = fn(*args, **kwargs)
+    return out, time.perf_counter() - t0

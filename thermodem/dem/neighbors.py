@@ -1,0 +1,185 @@
+"""Verlet half neighbour list in CSR form, built with linked cells, and its rebuild criterion.
+
+Allocate and update are separate (jax-md): ``build_half_list`` returns a flat CSR list (freud
+style) of pairs i < j whose surfaces are within ``skin``; ``gather_list`` turns it into the
+per-particle list the force gather walks in a fixed order (deterministic sums on any thread count);
+``transfer_history`` carries the tangential contact history from the old list to the new one.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from thermodem.dem.cell import minimum_image
+
+
+@njit(cache=True)
+def _cell_grid(box: np.ndarray, cutoff: float) -> np.ndarray:
+    nc = np.empty(3, np.int64)
+    for a in range(3):
+        nc[a] = max(1, int(np.floor(box[a] / cutoff)))
+    return nc
+
+
+@njit(cache=True)
+def _pair_within(x, r, box, i, j, skin):
+    d2 = 0.0
+    for a in range(3):
+        d = minimum_image(x[j, a] - x[i, a], box[a])
+        d2 += d * d
+    lim = r[i] + r[j] + skin
+    return d2 < lim * lim
+
+
+@njit(cache=True)
+def build_half_list(x: np.ndarray, r: np.ndarray, box: np.ndarray, skin: float):
+    """Pairs (i < j) with surface gap below ``skin``: returns (ptr[N+1], pair_i[K], pair_j[K]).
+
+    Linked cells (cell side >= largest pair cutoff) when every axis has >= 3 cells, all pairs
+    otherwise; O(N) per build. Rows are sorted by j, so history look-ups can bisect."""
+    n = x.shape[0]
+    cutoff = 2.0 * r.max() + skin
+    nc = _cell_grid(box, cutoff)
+    counts = np.zeros(n, np.int64)
+    use_cells = nc[0] >= 3 and nc[1] >= 3 and nc[2] >= 3
+    if use_cells:
+        ncell = nc[0] * nc[1] * nc[2]
+        cid = np.empty(n, np.int64)
+        cx = np.empty((n, 3), np.int64)
+        for i in range(n):
+            for a in range(3):
+                c = int(np.floor(x[i, a] / box[a] * nc[a]))
+                if c >= nc[a]:
+                    c = nc[a] - 1
+                c = max(c, 0)
+                cx[i, a] = c
+            cid[i] = (cx[i, 0] * nc[1] + cx[i, 1]) * nc[2] + cx[i, 2]
+        # counting sort of particles by cell
+        start = np.zeros(ncell + 1, np.int64)
+        for i in range(n):
+            start[cid[i] + 1] += 1
+        for c in range(ncell):
+            start[c + 1] += start[c]
+        fill = start[:-1].copy()
+        order = np.empty(n, np.int64)
+        for i in range(n):
+            order[fill[cid[i]]] = i
+            fill[cid[i]] += 1
+        for sweep in range(2):  # 0: count, 1: fill
+            if sweep == 1:
+                ptr = np.zeros(n + 1, np.int64)
+                for i in range(n):
+                    ptr[i + 1] = ptr[i] + counts[i]
+                pj = np.empty(ptr[n], np.int64)
+                pos = ptr[:-1].copy()
+            for i in range(n):
+                for dx in range(-1, 2):
+                    gx = (cx[i, 0] + dx) % nc[0]
+                    for dy in range(-1, 2):
+                        gy = (cx[i, 1] + dy) % nc[1]
+                        for dz in range(-1, 2):
+                            gz = (cx[i, 2] + dz) % nc[2]
+                            c = (gx * nc[1] + gy) * nc[2] + gz
+                            for s in range(start[c], start[c + 1]):
+                                j = order[s]
+                                if j > i and _pair_within(x, r, box, i, j, skin):
+                                    if sweep == 0:
+                                        counts[i] += 1
+                                    else:
+                                        pj[pos[i]] = j
+                                        pos[i] += 1
+    else:
+        for sweep in range(2):
+            if sweep == 1:
+                ptr = np.zeros(n + 1, np.int64)
+                for i in range(n):
+                    ptr[i + 1] = ptr[i] + counts[i]
+                pj = np.empty(ptr[n], np.int64)
+                pos = ptr[:-1].copy()
+            for i in range(n):
+                for j in range(i + 1, n):
+                    if _pair_within(x, r, box, i, j, skin):
+                        if sweep == 0:
+                            counts[i] += 1
+                        else:
+                            pj[pos[i]] = j
+                            pos[i] += 1
+    pi = np.empty(ptr[n], np.int64)
+    for i in range(n):
+        pj[ptr[i] : ptr[i + 1]] = np.sort(pj[ptr[i] : ptr[i + 1]])
+        pi[ptr[i] : ptr[i + 1]] = i
+    return ptr, pi, pj
+
+
+@njit(cache=True)
+def gather_list(n: int, pi: np.ndarray, pj: np.ndarray):
+    """Per-particle list of the pairs it belongs to, in ascending pair order, with the sign of
+    the pair force it receives (+1 as the pair's i, -1 as its j). Returns (gptr[N+1], gidx, gsgn)."""
+    counts = np.zeros(n, np.int64)
+    for k in range(pi.shape[0]):
+        counts[pi[k]] += 1
+        counts[pj[k]] += 1
+    gptr = np.zeros(n + 1, np.int64)
+    for p in range(n):
+        gptr[p + 1] = gptr[p] + counts[p]
+    gidx = np.empty(gptr[n], np.int64)
+    gsgn = np.empty(gptr[n], np.float64)
+    pos = gptr[:-1].copy()
+    for k in range(pi.shape[0]):
+        gidx[pos[pi[k]]] = k
+        gsgn[pos[pi[k]]] = 1.0
+        pos[pi[k]] += 1
+        gidx[pos[pj[k]]] = k
+        gsgn[pos[pj[k]]] = -1.0
+        pos[pj[k]] += 1
+    return gptr, gidx, gsgn
+
+
+@njit(cache=True)
+def transfer_history(old_ptr, old_j, old_ft, new_ptr, new_j):
+    """Tangential history on the new list: a pair present in both keeps its stored force."""
+    n = new_ptr.shape[0] - 1
+    ft = np.zeros((new_j.shape[0], 3))
+    for i in range(n):
+        lo0 = old_ptr[i]
+        hi0 = old_ptr[i + 1]
+        if hi0 == lo0:
+            continue
+        for k in range(new_ptr[i], new_ptr[i + 1]):
+            j = new_j[k]
+            lo = lo0
+            hi = hi0
+            while lo < hi:  # bisect the sorted old row
+                mid = (lo + hi) // 2
+                if old_j[mid] < j:
+                    lo = mid + 1
+                else:
+                    hi = mid
+            if lo < hi0 and old_j[lo] == j:
+                ft[k, 0] = old_ft[lo, 0]
+                ft[k, 1] = old_ft[lo, 1]
+                ft[k, 2] = old_ft[lo, 2]
+    return ft
+
+
+@njit(cache=True)
+def max_displacement_sq(x, x_ref, box, box_ref):
+    """Largest squared non-affine displacement since the list was built."""
+    m = 0.0
+    for i in range(x.shape[0]):
+        d2 = 0.0
+        for a in range(3):
+            d = minimum_image(x[i, a] - x_ref[i, a] * (box[a] / box_ref[a]), box[a])
+            d2 += d * d
+        m = max(m, d2)
+    return m
+
+
+def needs_rebuild(
+    max_disp: float, radius_growth: float, strain: float, cutoff: float, skin: float
+) -> bool:
+    """Whether a pair outside the list could have come into contact: two particles moving at
+    ``max_disp`` each, radii grown by ``radius_growth`` each, and the cell strained by ``strain``
+    (which shortens a pair at the cutoff distance by |strain|*cutoff)."""
+    return 2.0 * max_disp + 2.0 * radius_growth + abs(strain) * cutoff >= skin

@@ -1,0 +1,128 @@
+"""Particle state of a periodic sphere packing: structure-of-arrays, float64, SI units."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class Material:
+    """Elastic and thermal properties of the (single) particle material, SI units."""
+
+    G: float = 29.0e9  # shear modulus [Pa]            (Table 1)
+    nu: float = 0.20  # Poisson's ratio [-]             (Table 1)
+    density: float = 2700.0  # [kg/m^3]                (Table 1)
+    alpha: float = 9.0e-6  # linear expansion [1/K]    (Table 1)
+
+    @property
+    def M(self) -> float:
+        """Material variable M = G/(1-nu) (eq. 12), equal to the Hertz E* of like spheres."""
+        return self.G / (1.0 - self.nu)
+
+    @property
+    def G_star(self) -> float:
+        """Mindlin effective shear modulus G* = G/(2(2-nu)) of like spheres."""
+        return self.G / (2.0 * (2.0 - self.nu))
+
+
+@dataclass
+class State:
+    """Positions, velocities and radii of N spheres in a periodic orthorhombic cell.
+
+    Velocities are *fluctuations* about the affine flow of the cell (v_total = v + eps_dot * x), so
+    the cell's own motion does not appear in the kinetic energy or the kinetic stress.
+    Mass is fixed from the reference radius ``radius0`` (heating conserves mass); ``radius`` is the
+    current radius. ``density_scale`` multiplies the physical density in every mass.
+    """
+
+    x: np.ndarray  # (N, 3) positions in [0, L)
+    radius0: np.ndarray  # (N,) reference radius R_T [m]
+    box: np.ndarray  # (3,) cell edge lengths [m]
+    material: Material = field(default_factory=Material)
+    density_scale: float = 1.0
+    v: np.ndarray | None = None  # (N, 3) fluctuation velocity [m/s]
+    omega: np.ndarray | None = None  # (N, 3) angular velocity [rad/s]
+    radius: np.ndarray | None = None  # (N,) current radius [m]
+    time: float = 0.0
+    step: int = 0
+
+    def __post_init__(self) -> None:
+        self.x = np.ascontiguousarray(self.x, dtype=np.float64)
+        self.radius0 = np.ascontiguousarray(self.radius0, dtype=np.float64)
+        self.box = np.ascontiguousarray(self.box, dtype=np.float64)
+        n = self.x.shape[0]
+        if self.x.shape != (n, 3) or self.radius0.shape != (n,) or self.box.shape != (3,):
+            raise ValueError(
+                f"State: shapes x {self.x.shape}, radius0 {self.radius0.shape}, box {self.box.shape}"
+            )
+        if self.v is None:
+            self.v = np.zeros((n, 3))
+        if self.omega is None:
+            self.omega = np.zeros((n, 3))
+        if self.radius is None:
+            self.radius = self.radius0.copy()
+        self.v = np.ascontiguousarray(self.v, dtype=np.float64)
+        self.omega = np.ascontiguousarray(self.omega, dtype=np.float64)
+        self.radius = np.ascontiguousarray(self.radius, dtype=np.float64)
+        self.x %= self.box  # wrap into the primary cell
+
+    @property
+    def n(self) -> int:
+        return self.x.shape[0]
+
+    @property
+    def volume(self) -> float:
+        return float(np.prod(self.box))
+
+    @property
+    def mass(self) -> np.ndarray:
+        """Particle masses [kg], from the reference radius and the scaled density."""
+        return self.density_scale * self.material.density * (4.0 / 3.0) * np.pi * self.radius0**3
+
+    @property
+    def inertia(self) -> np.ndarray:
+        """Moments of inertia of solid spheres, 2/5 m R^2, from the reference radius."""
+        return 0.4 * self.mass * self.radius0**2
+
+    def solid_volume(self) -> float:
+        """Volume of the spheres at their current radii (overlaps not subtracted)."""
+        return float((4.0 / 3.0) * np.pi * np.sum(self.radius**3))
+
+    def void_ratio(self) -> float:
+        """e = V_void / V_solid, from the current radii (eq. 3's e)."""
+        vs = self.solid_volume()
+        return (self.volume - vs) / vs
+
+    def copy(self) -> State:
+        return State(
+            x=self.x.copy(),
+            radius0=self.radius0.copy(),
+            box=self.box.copy(),
+            material=Material(**vars(self.material)),
+            density_scale=self.density_scale,
+            v=self.v.copy(),
+            omega=self.omega.copy(),
+            radius=self.radius.copy(),
+            time=self.time,
+            step=self.step,
+        )
+
+
+@dataclass
+class ContactHistory:
+    """Tangential contact history carried between runs: pair (i, j) with i < j and the stored
+    tangential force on i from j [N] (incremental Mindlin, rotated into the current tangent plane).
+    Needed to continue a frictional run bit-for-bit from a snapshot."""
+
+    i: np.ndarray  # (K,) int64
+    j: np.ndarray  # (K,) int64
+    ft: np.ndarray  # (K, 3) float64
+
+    @staticmethod
+    def empty() -> ContactHistory:
+        return ContactHistory(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3)))
+
+    def __len__(self) -> int:
+        return int(self.i.shape[0])

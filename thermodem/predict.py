@@ -1,0 +1,266 @@
+"""What ``thermodem predict`` computes and prints: named materials and packings, grids, rendering.
+
+Light on purpose (numpy, yaml, rich only; no numba, h5py or pydantic): ``predict`` must feel instant.
+Units at this layer: kPa, K, GPa; ``thermodem.theory`` is called in SI.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from thermodem import theory
+
+PAPER_PACKINGS = ("fcc", "sc", "dense", "medium", "loose")
+RANDOM_PACKINGS = ("dense", "medium", "loose")
+MATERIALS = ("glass",)
+
+
+@dataclass(frozen=True)
+class MaterialSpec:
+    name: str
+    G_GPa: float
+    nu: float
+    alpha_per_K: float
+
+    @property
+    def M_Pa(self) -> float:
+        try:
+            return float(theory.material_variable(self.G_GPa * 1e9, self.nu))  # eq. (12)
+        except theory.TheoryInputError as exc:
+            raise _cli_error(exc) from None
+
+
+@dataclass(frozen=True)
+class PackingSpec:
+    """A packing for eq. (14): fixed (e_T, Z_T), or Table 4 (e_T, Z_T depend on the nearest p_T)."""
+
+    name: str
+    e: float | None = None
+    Z: float | None = None
+    table4: dict[int, dict[str, float]] | None = None
+
+    def state_at(self, p_T_kPa: float) -> tuple[float, float, int | None]:
+        """(e_T, Z_T, p_T of the Table 4 row used or None)."""
+        if self.table4 is None:
+            return float(self.e), float(self.Z), None  # type: ignore[arg-type]
+        row = nearest_table_p_T(p_T_kPa, list(self.table4))
+        return float(self.table4[row]["e_T"]), float(self.table4[row]["Z_T"]), row
+
+
+_CLI_UNITS = {"p_T": (1e3, "kPa"), "p_target": (1e3, "kPa"), "G": (1e9, "GPa")}
+
+
+def _cli_error(exc: theory.TheoryInputError) -> ValueError:
+    """Restate a theory error (SI) in the CLI's units: kPa for stresses, GPa for G."""
+    if exc.parameter in _CLI_UNITS and isinstance(exc.value, float):
+        scale, unit = _CLI_UNITS[exc.parameter]
+        return ValueError(
+            f"invalid {exc.parameter} = {exc.value / scale:g} {unit}: {exc.requirement}"
+        )
+    return exc
+
+
+def nearest_table_p_T(p_T_kPa: float, rows: list[int]) -> int:
+    """Nearest tabulated p_T on a log scale (the paper's levels are decades); p_T <= 0 -> lowest."""
+    if p_T_kPa <= 0.0:
+        return min(rows)
+    return min(rows, key=lambda r: (abs(math.log(p_T_kPa / r)), r))
+
+
+def material(
+    name: str | None, G_GPa: float | None, nu: float | None, alpha: float | None
+) -> MaterialSpec:
+    """A named material (``glass`` = Table 1), with any of G [GPa], nu, alpha [1/K] overriding it."""
+    from thermodem.reference import paper
+
+    key = (name or "glass").lower()
+    if key not in MATERIALS:
+        raise ValueError(f"unknown material {name!r}; known: {', '.join(MATERIALS)}")
+    ref = paper()["material"]
+    base = {"G_GPa": ref["G_Pa"] / 1e9, "nu": ref["nu"], "alpha_per_K": ref["alpha_per_K"]}
+    custom = {"G_GPa": G_GPa, "nu": nu, "alpha_per_K": alpha}
+    base.update({k: v for k, v in custom.items() if v is not None})
+    label = key if all(v is None for v in custom.values()) else f"{key} (modified)"
+    return MaterialSpec(name=label, **base)
+
+
+def packings(names: list[str] | None, e: float | None, Z: float | None) -> list[PackingSpec]:
+    """Named packings (fcc, sc exact; dense/medium/loose from Table 4) or one explicit (e, Z)."""
+    if (e is None) != (Z is None):
+        raise ValueError("give both --e and --Z for an explicit packing")
+    if e is not None:
+        if names:
+            raise ValueError("give either --packing or --e/--Z, not both")
+        return [PackingSpec(name="custom", e=e, Z=Z)]
+    out = []
+    for n in names or PAPER_PACKINGS:
+        key = n.strip().lower()
+        if key in theory.LATTICES:
+            lat = theory.LATTICES[key]
+            out.append(PackingSpec(name=key, e=lat.e, Z=lat.Z))
+        elif key in RANDOM_PACKINGS:
+            from thermodem.reference import paper
+
+            out.append(PackingSpec(name=key, table4=paper()["table4_random_state"][key]))
+        else:
+            raise ValueError(f"unknown packing {n!r}; known: {', '.join(PAPER_PACKINGS)}")
+    return out
+
+
+def forward(
+    mat: MaterialSpec, packs: list[PackingSpec], p_T_kPa: list[float], dT_K: list[float]
+) -> list[dict[str, Any]]:
+    """One record per (p_T, dT, packing): eq. (14) with the packing's (e_T, Z_T) at that p_T."""
+    rows = []
+    M = mat.M_Pa
+    for p_T in p_T_kPa:
+        for dT in dT_K:
+            for pk in packs:
+                e, Z, row = pk.state_at(p_T)
+                P = float(theory.packing_variable(e, Z))  # eq. (13)
+                try:
+                    r = theory.predict(p_T * 1e3, dT, M, P, mat.alpha_per_K)  # eq. (14)
+                except theory.TheoryInputError as exc:
+                    raise _cli_error(exc) from None
+                rows.append(
+                    {
+                        "packing": pk.name,
+                        "e_T": e,
+                        "Z_T": Z,
+                        "table4_p_T_kPa": row,
+                        "p_T_kPa": p_T,
+                        "dT_K": dT,
+                        "p_kPa": r.p_kPa,
+                        "dp_kPa": r.dp_kPa,
+                        "contacts_open": bool(r.contacts_open),
+                        "overlap_T_over_R": float(theory.mean_overlap(p_T * 1e3, M, P, 1.0)),
+                        "overlap_over_R": r.overlap_over_R,
+                    }
+                )
+    return rows
+
+
+def inverse(
+    mat: MaterialSpec, packs: list[PackingSpec], p_T_kPa: list[float], target_kPa: list[float]
+) -> list[dict[str, Any]]:
+    """One record per (p_T, target, packing): the dT that takes p_T to the target (eq. 14 inverted)."""
+    rows = []
+    M = mat.M_Pa
+    for p_T in p_T_kPa:
+        for tgt in target_kPa:
+            for pk in packs:
+                e, Z, row = pk.state_at(p_T)
+                P = float(theory.packing_variable(e, Z))
+                try:
+                    dT = theory.dT_for_target(tgt * 1e3, p_T * 1e3, M, P, mat.alpha_per_K)
+                except theory.TheoryInputError as exc:
+                    err = _cli_error(exc)
+                    raise ValueError(
+                        f"{pk.name}, p_T = {p_T:g} kPa, target {tgt:g} kPa: {err}"
+                    ) from None
+                rows.append(
+                    {
+                        "packing": pk.name,
+                        "e_T": e,
+                        "Z_T": Z,
+                        "table4_p_T_kPa": row,
+                        "p_T_kPa": p_T,
+                        "target_kPa": tgt,
+                        "dT_K": float(dT),
+                    }
+                )
+    return rows
+
+
+def as_json(mat: MaterialSpec, rows: list[dict[str, Any]], inverse_mode: bool) -> dict[str, Any]:
+    return {
+        "model": "Morimoto, O'Sullivan, Taborda: eq. (14), particle centres fixed",
+        "mode": "inverse" if inverse_mode else "forward",
+        "units": {
+            "stress": "kPa",
+            "temperature": "K",
+            "G": "GPa",
+            "alpha": "1/K",
+            "overlap": "R_T",
+        },
+        "material": {
+            "name": mat.name,
+            "G_GPa": mat.G_GPa,
+            "nu": mat.nu,
+            "alpha_per_K": mat.alpha_per_K,
+            "M_GPa": mat.M_Pa / 1e9,
+        },
+        "results": rows,
+    }
+
+
+def _fmt(v: float, digits: int) -> str:
+    return f"{v:.{digits}f}"
+
+
+def render(
+    mat: MaterialSpec,
+    packs: list[PackingSpec],
+    rows: list[dict[str, Any]],
+    *,
+    inverse_mode: bool,
+    delta: bool,
+    digits: int,
+) -> Any:
+    """Heading, a rich Table (one row per (p_T, dT) or (p_T, target), one column per packing), notes."""
+    from rich.console import Group
+    from rich.table import Table
+    from rich.text import Text
+
+    if inverse_mode:
+        what = "dT [K] that takes p_T to the target stress (eq. 14 inverted, centres fixed)"
+    elif delta:
+        what = "dp = p_{T+dT} - p_T [kPa] (eq. 14, centres fixed)"
+    else:
+        what = "p_{T+dT} [kPa] after heating by dT (eq. 14, centres fixed)"
+    heading = Text(
+        f"{what}\n{mat.name}: G = {mat.G_GPa:g} GPa, nu = {mat.nu:g}, alpha = {mat.alpha_per_K:g} 1/K"
+    )
+    table = Table()
+    table.add_column(Text("p_T [kPa]"), justify="right")
+    table.add_column(Text("target [kPa]" if inverse_mode else "dT [K]"), justify="right")
+    notes = []
+    for pk in packs:
+        states = {(r["e_T"], r["Z_T"]) for r in rows if r["packing"] == pk.name}
+        if len(states) == 1:
+            e, Z = states.pop()
+            head = f"{pk.name}\ne {e:.4g}\nZ {Z:.4g}"
+        else:
+            head = f"{pk.name}\nTable 4"
+            notes.append(pk.name)
+        table.add_column(Text(head, justify="right"), justify="right")
+    key = "target_kPa" if inverse_mode else "dT_K"
+    cells: dict[tuple[float, float], list[str]] = {}
+    any_open = False
+    for r in rows:
+        if inverse_mode:
+            text = _fmt(r["dT_K"], max(digits, 2))
+        else:
+            text = _fmt(r["dp_kPa"] if delta else r["p_kPa"], digits)
+            if r["contacts_open"]:
+                text += " open"
+                any_open = True
+        cells.setdefault((r["p_T_kPa"], r[key]), []).append(text)
+    for (p_T, k), texts in cells.items():
+        table.add_row(f"{p_T:g}", f"{k:g}", *texts)
+    parts: list[Any] = [heading, table]
+    if notes:
+        parts.append(
+            Text(
+                f"{', '.join(notes)}: e_T, Z_T from Table 4 at the nearest tabulated p_T (--json shows them)"
+            )
+        )
+    if any_open:
+        parts.append(
+            Text(
+                "open: no mean overlap is left (cooling, or p_T = 0 unheated): contacts open, p = 0"
+            )
+        )
+    return Group(*parts)

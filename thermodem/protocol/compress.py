@@ -1,0 +1,272 @@
+"""Sample preparation (sections 3.1-3.2): initial packings and servo-controlled isotropic compression.
+
+Servo law (dimensionally sound; NOTES.md): under an affine strain eps of each axis a contact's
+branch shortens by eps*l, so the packing's tangent stiffness is dp/deps = (1/(3V)) sum_c k_n l^2.
+Every check interval the cell is given the strain rate that would close the fraction ``servo_gain``
+of the stress error over the next interval, Δeps = gain (p_target - p) / (dp/deps), capped by the
+stage's maximum strain rate; in the gas phase (no contacts) the cap alone drives the cell.
+
+Regular lattices need no dynamics: under isotropic stress a perfect lattice deforms affinely, so
+the spacing for p_T follows exactly from eqs. (4)-(5) (``packing.lattice_state_for_pressure``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from thermodem.dem.engine import Damping, Engine, EngineError
+from thermodem.dem.state import ContactHistory, State
+from thermodem.protocol.api import Progress, StageResult
+
+if TYPE_CHECKING:
+    from thermodem.card import ExperimentCard, SampleCard
+
+
+def damping_of(card_damping) -> Damping:
+    return Damping(model=card_damping.model, coefficient=card_damping.coefficient)
+
+
+def initial_state(sample: SampleCard, card: ExperimentCard) -> State:
+    """The sample before compression: a touching lattice or a random gas (section 3.1)."""
+    from thermodem import packing
+
+    mat = card.material.to_material()
+    pk = sample.packing
+    radius = pk.radius_mm * 1e-3
+    if pk.kind in ("fcc", "sc"):
+        st = packing.lattice(pk.kind, pk.cells, radius, material=mat)
+    else:
+        st = packing.random_packing(
+            radius,
+            pk.initial_void_ratio,
+            pk.seed,
+            n_particles=pk.n_particles,
+            box_side=None if pk.box_side_mm is None else pk.box_side_mm * 1e-3,
+            radius_spread=pk.radius_spread,
+            material=mat,
+        )
+    st.density_scale = card.numerics.density_scaling
+    return st
+
+
+def lattice_stage(sample: SampleCard, card: ExperimentCard, p_T: float) -> StageResult:
+    """A perfect lattice at the exact spacing for p_T [Pa]: no dynamics (the scene needs none)."""
+    from thermodem import packing
+
+    t0 = time.perf_counter()
+    mat = card.material.to_material()
+    pk = sample.packing
+    st = packing.lattice_state_for_pressure(pk.kind, pk.cells, pk.radius_mm * 1e-3, p_T, mat)
+    st.density_scale = card.numerics.density_scaling
+    eng = Engine(st, mu=0.0, skin=card.numerics.skin_diameters * 2 * pk.radius_mm * 1e-3)
+    obs = observables(eng.measure())
+    obs.update(
+        stage_target_kPa=p_T / 1e3,
+        steps=0,
+        wall_s=time.perf_counter() - t0,
+        method="exact lattice spacing",
+    )
+    return StageResult(st, ContactHistory.empty(), obs)
+
+
+def observables(m: dict) -> dict:
+    """The scalar record of a measurement, in the paper's units (kPa)."""
+    return {
+        "p_kPa": m["p"] / 1e3,
+        "p_kinetic_kPa": m["p_kinetic"] / 1e3,
+        "e": m["void_ratio"],
+        "Z": m["Z"],
+        "Z_mech": m["Z_mech"],
+        "rattler_fraction": m["rattler_fraction"],
+        "n_contacts": m["n_contacts"],
+        "unbalanced_force_ratio": m["unbalanced_force_ratio"],
+        "kinetic_energy_J": m["kinetic_energy"],
+        "elastic_energy_J": m["elastic_energy"],
+        "max_overlap_ratio": m["max_overlap_ratio"],
+        "sigma_kPa": (m["sigma"] / 1e3).tolist(),
+    }
+
+
+def expected_overlap(p: float, radius: float, M: float, e: float = 0.7, Z: float = 4.0) -> float:
+    """Mean overlap at stress p from eq. (11), for the time step before contacts exist."""
+    return radius * (3.0 * math.sqrt(2.0) * math.pi / M * (1.0 + e) / Z * max(p, 1.0)) ** (2 / 3)
+
+
+def compress_to(
+    state: State,
+    history: ContactHistory | None,
+    p_target: float,
+    mu: float,
+    card: ExperimentCard,
+    max_strain_rate: float,
+    stage: str,
+    progress: Progress | None = None,
+    engine: Engine | None = None,
+    tolerance_factor: float = 1.0,
+) -> tuple[StageResult, Engine]:
+    """Servo the cell to the isotropic stress ``p_target`` [Pa] and hold it until equilibrium:
+    |p - p_target|/p_target, the unbalanced-force ratio and the kinetic/elastic energy ratio all
+    under the card's tolerances for ``consecutive_checks`` checks in a row."""
+    comp = card.compression
+    num = card.numerics
+    t0 = time.perf_counter()
+    if engine is None:
+        radius = float(np.mean(state.radius0))
+        engine = Engine(
+            state,
+            history,
+            mu=mu,
+            damping=damping_of(comp.damping),
+            skin=num.skin_diameters * 2 * radius,
+            dt_factor=num.timestep_factor,
+            threads=num.threads,
+        )
+    eng = engine
+    cap = max_strain_rate * num.strain_rate_multiplier
+    radius = float(np.mean(state.radius0))
+    d_est = expected_overlap(p_target, radius, state.material.M)
+    n_check = num.check_interval_steps
+    ok_streak = 0
+    steps0 = eng.steps
+    best = None
+    last = None
+    while True:
+        m = eng.measure()
+        p = m["p"]
+        err = p_target - p
+        rel = abs(err) / p_target
+        ke_ratio = (
+            m["kinetic_energy_loaded"] / m["elastic_energy"]
+            if m["elastic_energy"] > 0
+            else math.inf
+        )
+        good = (
+            rel < comp.stress_tolerance * tolerance_factor
+            and m["unbalanced_force_ratio"] < comp.unbalanced_force_tolerance * tolerance_factor
+            and ke_ratio < comp.kinetic_energy_ratio_tolerance * tolerance_factor
+        )
+        ok_streak = ok_streak + 1 if good else 0
+        if progress is not None:
+            progress(
+                {
+                    "stage": stage,
+                    "p_kPa": p / 1e3,
+                    "target_kPa": p_target / 1e3,
+                    "e": m["void_ratio"],
+                    "Z": m["Z"],
+                    "ufr": m["unbalanced_force_ratio"],
+                    "steps": eng.steps - steps0,
+                    "strain_rate": -float(eng.edot[0]),
+                    "ke_ratio": ke_ratio,
+                }
+            )
+        if ok_streak >= comp.consecutive_checks:
+            best = m
+            break
+        if eng.steps - steps0 > comp.max_steps_per_stage:
+            raise EngineError(
+                f"{stage}: no equilibrium after {comp.max_steps_per_stage} steps "
+                f"(p = {p / 1e3:.4g} kPa, target {p_target / 1e3:.4g} kPa, "
+                f"ufr = {m['unbalanced_force_ratio']:.2e}); raise "
+                "compression.max_steps_per_stage or loosen the tolerances"
+            )
+        dt = eng.update_dt(None if m["n_contacts"] > 0.5 * state.n else d_est)
+        k = m["stiffness_dp_deps"]
+        # A packing that still rearranges is far softer than its contacts: use the secant
+        # stiffness dp/deps seen over the last interval, bounded by the contact stiffness
+        # (above) and 2 % of it (below), so the servo neither crawls nor overshoots wildly.
+        if last is not None and last[1] != 0.0:
+            k_sec = (p - last[0]) / last[1]
+            if k_sec > 0.0:
+                k = min(k, max(k_sec, 0.02 * k))
+            else:
+                k = 0.02 * k
+        # Below 10 % of the target the packing is a gas or barely jammed: its instantaneous
+        # collision stiffness says nothing about the strain still needed, so the cap drives.
+        if k > 0.0 and p > 0.1 * p_target:
+            rate = comp.servo_gain * err / k / (n_check * dt)
+        else:
+            rate = cap
+        rate = max(-cap, min(cap, rate))
+        eng.set_strain_rate(-rate)  # positive rate compresses
+        eng.run(n_check)
+        last = (p, rate * n_check * dt)  # stress before, compressive strain applied
+    eng.set_strain_rate(0.0)
+    obs = observables(best)
+    obs.update(
+        stage_target_kPa=p_target / 1e3,
+        steps=eng.steps - steps0,
+        wall_s=time.perf_counter() - t0,
+        dt_s=eng.dt,
+        mu=mu,
+        stress_error=abs(best["p"] - p_target) / p_target,
+        ke_ratio=best["kinetic_energy_loaded"] / best["elastic_energy"],
+        rebuilds=eng.rebuilds,
+        method="servo",
+    )
+    if eng.warnings:
+        obs["warnings"] = "; ".join(eng.warnings)
+    return StageResult(state, eng.history(), obs), eng
+
+
+def compress_chain(
+    sample: SampleCard,
+    card: ExperimentCard,
+    progress: Progress | None = None,
+):
+    """Yield (p_T [Pa], StageResult) for each p_T of the card in ascending order, each stage
+    continuing from the previous one (1 kPa -> 10 -> 100 -> 1000 kPa)."""
+    comp = card.compression
+    targets = [p * 1e3 for p in comp.p_T_kPa]
+    if sample.packing.kind in ("fcc", "sc"):
+        for p in targets:
+            yield p, lattice_stage(sample, card, p)
+        return
+    res = approach(sample, card, progress)
+    for p in targets:
+        res = compress_stage(res.state.copy(), res.history, p, sample, card, progress)
+        yield p, res
+
+
+def approach(sample: SampleCard, card: ExperimentCard, progress: Progress | None = None):
+    """From the random gas to the approach stress (1 kPa in the paper) at the approach rate."""
+    comp = card.compression
+    res, _ = compress_to(
+        initial_state(sample, card),
+        None,
+        comp.approach_kPa * 1e3,
+        sample.mu_compression,
+        card,
+        comp.approach_max_strain_rate_per_s,
+        f"{sample.name}: approach",
+        progress,
+        tolerance_factor=comp.approach_tolerance_factor,
+    )
+    return res
+
+
+def compress_stage(
+    state: State,
+    history: ContactHistory,
+    p_T: float,
+    sample: SampleCard,
+    card: ExperimentCard,
+    progress: Progress | None = None,
+) -> StageResult:
+    """One p_T stage from the previous stage's state. A fresh engine per stage, so a stage run
+    from a snapshot gives the same bits as one run straight through."""
+    res, _ = compress_to(
+        state,
+        history,
+        p_T,
+        sample.mu_compression,
+        card,
+        card.compression.max_strain_rate_per_s,
+        f"{sample.name}: {p_T / 1e3:g} kPa",
+        progress,
+    )
+    return res

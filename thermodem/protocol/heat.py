@@ -1,0 +1,148 @@
+"""Heating by radius expansion with the cell fixed (section 3.3): the Fix and Release cases.
+
+Every radius becomes R_T (1 + alpha dT), computed from the reference radius (never compounded);
+mass is unchanged (heating conserves mass). *Fix*: positions held, forces evaluated once at the new
+radii, no time integration. *Release*: particles move with the release friction and damping until
+the stress converges.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from thermodem.dem.engine import Engine, EngineError
+from thermodem.dem.state import ContactHistory, State
+from thermodem.protocol.api import Progress, StageResult
+from thermodem.protocol.compress import damping_of, observables
+
+if TYPE_CHECKING:
+    from thermodem.card import ExperimentCard
+
+
+def _pairs(eng: Engine) -> np.ndarray:
+    c = eng.contacts()
+    return c["i"] * eng.state.n + c["j"]
+
+
+def heat(
+    state: State,
+    history: ContactHistory | None,
+    dT: float,
+    mode: str,
+    card: ExperimentCard,
+    p_T_measured: float,
+    mu_compression: float = 0.0,
+    progress: Progress | None = None,
+    stage: str = "heat",
+) -> StageResult:
+    """Heat a compressed sample by ``dT`` [K]; ``mode`` is "fix" or "release".
+
+    ``p_T_measured`` [Pa] is the sample's measured stress before heating: Δp is taken from it."""
+    if mode not in ("fix", "release"):
+        raise ValueError(f"mode {mode!r}: one of 'fix', 'release'")
+    t0 = time.perf_counter()
+    st = state.copy()
+    num = card.numerics
+    alpha = card.material.alpha_per_K
+    if abs(alpha * dT) >= 1:
+        raise EngineError(f"|alpha*dT| = {abs(alpha * dT):.3g} >= 1: the radii would vanish")
+    radius = float(np.mean(st.radius0))
+    eng = Engine(
+        st,
+        history,
+        mu=mu_compression,
+        damping=damping_of(card.release.damping),
+        skin=num.skin_diameters * 2 * radius,
+        dt_factor=num.timestep_factor,
+        threads=num.threads,
+    )
+    before = _pairs(eng)
+    eng.set_radii(st.radius0 * (1.0 + alpha * dT))  # eq. (7), from the reference radius
+    m = eng.measure()
+    after = _pairs(eng)
+    new = int(np.setdiff1d(after, before, assume_unique=True).size)
+    lost = int(np.setdiff1d(before, after, assume_unique=True).size)
+    obs = observables(m)
+    obs.update(
+        mode="fix",
+        dT_K=dT,
+        p_T_kPa=p_T_measured / 1e3,
+        dp_kPa=(m["p"] - p_T_measured) / 1e3,
+        new_contacts=new,
+        lost_contacts=lost,
+        steps=0,
+        contacts_open=m["n_contacts"] == 0,
+    )
+    if mode == "fix":
+        obs["wall_s"] = time.perf_counter() - t0
+        if eng.warnings:
+            obs["warnings"] = "; ".join(eng.warnings)
+        return StageResult(st, eng.history(), obs)
+
+    # ---------------------------------------------------------------- Release
+    rel = card.release
+    p_fix = m["p"]
+    eng.mu = rel.mu
+    x0 = st.x.copy()
+    eng.update_dt()
+    p_prev = m["p"]
+    steps0 = eng.steps
+    converged = m["n_contacts"] == 0
+    while not converged:
+        eng.run(rel.window_steps)
+        eng.update_dt()
+        m = eng.measure()
+        p = m["p"]
+        change = abs(p - p_prev) / max(abs(p), 1e-300)
+        ke_ratio = (
+            m["kinetic_energy_loaded"] / m["elastic_energy"] if m["elastic_energy"] > 0 else 0.0
+        )
+        converged = (
+            change < rel.p_rel_change_tolerance
+            and m["unbalanced_force_ratio"] < rel.unbalanced_force_tolerance
+            and ke_ratio < card.compression.kinetic_energy_ratio_tolerance
+        ) or m["n_contacts"] == 0
+        if progress is not None:
+            progress(
+                {
+                    "stage": stage,
+                    "p_kPa": p / 1e3,
+                    "change": change,
+                    "ufr": m["unbalanced_force_ratio"],
+                    "steps": eng.steps - steps0,
+                }
+            )
+        p_prev = p
+        if not converged and eng.steps - steps0 >= rel.max_steps:
+            raise EngineError(
+                f"{stage}: Release did not converge in {rel.max_steps} steps (relative change "
+                f"{change:.2e} per window, ufr {m['unbalanced_force_ratio']:.2e}); raise "
+                "release.max_steps or loosen release tolerances"
+            )
+    d = st.x - x0
+    d -= st.box * np.floor(d / st.box + 0.5)
+    disp = np.sqrt(np.sum(d * d, axis=1))
+    obs = observables(m)
+    obs.update(
+        mode="release",
+        dT_K=dT,
+        p_T_kPa=p_T_measured / 1e3,
+        dp_kPa=(m["p"] - p_T_measured) / 1e3,
+        p_fix_kPa=p_fix / 1e3,
+        steps=eng.steps - steps0,
+        mean_displacement_m=float(disp.mean()),
+        max_displacement_m=float(disp.max()),
+        contacts_open=m["n_contacts"] == 0,
+        criterion=(
+            f"|dp|/p < {rel.p_rel_change_tolerance:g} per {rel.window_steps} "
+            f"steps, ufr < {rel.unbalanced_force_tolerance:g}, "
+            f"KE/E < {card.compression.kinetic_energy_ratio_tolerance:g}"
+        ),
+        wall_s=time.perf_counter() - t0,
+    )
+    if eng.warnings:
+        obs["warnings"] = "; ".join(eng.warnings)
+    return StageResult(st, eng.history(), obs)
