@@ -21,8 +21,9 @@ compression:
   approach_kPa: 1.0
   approach_max_strain_rate_per_s: 0.01
   max_strain_rate_per_s: 0.002
-  damping: {model: viscous, coefficient: 0.10}
+  damping: {model: local, coefficient: 0.10}
 heating:
   dT_K: [1, 10, 50]
   modes: [fix]
 output: {snapshots: all}
+numerics: {density_scaling: 1.0e+5, timestep_factor: 0.2}

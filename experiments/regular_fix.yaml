@@ -14,7 +14,7 @@ compression:                        # section 3.2
   approach_kPa: 1.0
   approach_max_strain_rate_per_s: 0.01
   max_strain_rate_per_s: 0.002
-  damping: {model: viscous, coefficient: 0.10}
+  damping: {model: local, coefficient: 0.10}
 heating:                            # section 3.3 (dT = 0 gives Table 2's first row)
   dT_K: [0, 1, 10, 50]
   modes: [fix]

@@ -171,10 +171,11 @@ class DampingCard(_Card):
     """Damping applied to the particles during a stage."""
 
     model: Literal["local", "viscous", "none"] = Field(
-        "viscous",
-        description="Damping model: 'viscous' (mass-proportional, coefficient = fraction of "
-        "critical damping of the mean contact; also stops rattlers), 'local' (Cundall, "
-        "force-proportional), or 'none'.",
+        "local",
+        description="Damping model: 'local' (Cundall non-viscous, F -= c|F|sign(v), the "
+        "default: it does not resist the rearrangements by which a packing compacts), "
+        "'viscous' (mass-proportional, c = fraction of critical damping of the mean contact; "
+        "also stops rattlers), or 'none'.",
     )
     coefficient: float = Field(
         0.1, ge=0, lt=1, description="Damping coefficient [-], in [0, 1) (paper: gamma = 0.10)."
@@ -327,7 +328,11 @@ class NumericsCard(_Card):
         0.2, gt=0, le=1, description="Time step = factor * sqrt(m_min / k_max) [-], in (0, 1]."
     )
     density_scaling: float = Field(
-        1.0, ge=1, description="Density scaling s >= 1: m = s rho (4/3) pi R^3 [-] (quasi-static)."
+        1e5,
+        ge=1,
+        description="Density scaling s >= 1: m = s rho (4/3) pi R^3 [-]. At a given strain "
+        "rate the inertial number grows as sqrt(s); the default 1e5 with the paper's rates "
+        "gives I ~ 5e-3 at 1 kPa (quasi-static enough for the paper's e_T, see README).",
     )
     strain_rate_multiplier: float = Field(
         1.0,

@@ -221,6 +221,177 @@ def schema(
     typer.echo(f"wrote {out}")
 
 
+def _console():
+    """A rich console; when output is not a terminal, wide enough for the tables (no wrapping)."""
+    from rich.console import Console
+
+    console = Console(highlight=False)
+    if not console.is_terminal:
+        console.width = max(console.width, 150)
+    return console
+
+
+def _load_cards(cards: list[Path]):
+    """Validate every card first; on any problem print them all (file:line: path: reason), exit 2."""
+    from thermodem.card import CardProblem, card_problems
+
+    loaded = []
+    problems: list[CardProblem] = []
+    for path in cards:
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            problems.append(CardProblem(str(path), "", None, f"cannot read the card: {exc}"))
+            continue
+        card, found = card_problems(text, str(path))
+        problems += found
+        if card is not None and not found:
+            loaded.append((card, str(path)))
+    if problems:
+        for p in problems:
+            typer.echo(str(p), err=True)
+        n_bad = len({p.file for p in problems})
+        typer.echo(f"{n_bad} of {len(cards)} card(s) invalid; nothing was run or written", err=True)
+        raise typer.Exit(EXIT_PROBLEM)
+    return loaded
+
+
+@app.command()
+def run(
+    cards: Annotated[
+        list[Path], typer.Argument(help="Experiment card(s) (YAML) to run.", show_default=False)
+    ],
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            "--out",
+            help="Results root: each card goes to OUT/<card name> (default: results/<card name>, "
+            "or the card's output.directory).",
+        ),
+    ] = None,
+    workers: Annotated[
+        int | None,
+        typer.Option(
+            "--workers", min=1, help="Local worker processes (default: the number of cores)."
+        ),
+    ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            "--scheduler",
+            help="Run the tasks on a Dask distributed cluster, e.g. tcp://host:8786 "
+            "(pip install 'thermodem[cluster]').",
+        ),
+    ] = None,
+) -> None:
+    """Run experiment cards end to end: compression, heating (Fix / Release), tables.
+
+    Every card is validated first (any problem: exit 2, nothing written). Finished tasks are never
+    recomputed: a rerun resumes where the last one stopped. Exit 1 if a task failed."""
+    loaded = _load_cards(cards)
+    from thermodem import report
+    from thermodem.runner import RunnerError
+    from thermodem.runner import run as run_cards
+
+    console = _console()
+    display = report.RunDisplay(console)
+    try:
+        with display:
+            outcome = run_cards(
+                loaded, out=out, workers=workers, scheduler=scheduler, event=display.event
+            )
+    except RunnerError as exc:
+        _fail(str(exc))
+    except KeyboardInterrupt:
+        typer.echo("interrupted: finished tasks are kept; run again to resume", err=True)
+        raise typer.Exit(130) from None
+    for card, _src in loaded:
+        console.print(report.run_summary(card.name, outcome.rows.get(card.name, [])))
+        console.print(f"results: {outcome.folders[card.name]}")
+    console.print(
+        f"{len(outcome.executed)} task(s) computed, {len(outcome.cached)} already done, "
+        f"{len(outcome.copied)} copied, {len(outcome.failed)} failed, "
+        f"{len(outcome.skipped)} skipped, in {outcome.wall_s:.1f} s"
+    )
+    if outcome.failed:
+        for key, msg in outcome.failed.items():
+            typer.echo(f"failed: {outcome.labels.get(key, key)}: {msg}", err=True)
+        raise typer.Exit(1)
+
+
+def _table_inputs(results: list[Path] | None, out: Path | None):
+    from thermodem import report
+
+    folders = report.results_folders(results)
+    if results and not folders:
+        _fail(f"no results (summary.json) in {', '.join(str(p) for p in results)}")
+    if out is None:
+        out = folders[0] if len(folders) == 1 else Path(results[0] if results else "results")
+        if out.is_file():
+            out = out.parent
+    return folders, report.load_rows(folders), out
+
+
+@app.command()
+def table(
+    results: Annotated[
+        list[Path] | None,
+        typer.Argument(
+            help="Results folders (default: every folder under results/).", show_default=False
+        ),
+    ] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            "--out",
+            help="Where tables.md and the CSVs go (default: the one results folder, else results/).",
+        ),
+    ] = None,
+    fig: Annotated[
+        bool, typer.Option("--figure", help="Also write Fig. 1 (fig1.png, fig1.pdf).")
+    ] = False,
+    pT: Annotated[float, typer.Option("--pT", help="p_T [kPa] of Fig. 1.")] = 100.0,
+) -> None:
+    """Print the paper's Tables 2-6 from the results (each cell: ours | paper; — = not computed
+    yet) and write tables.md and one CSV per table."""
+    from thermodem import report
+
+    folders, rows, out = _table_inputs(results, out)
+    tables = report.build_tables(rows)
+    console = _console()
+    console.print(report.rich_tables(tables))
+    written = report.write_tables(tables, rows, out)
+    if fig:
+        paths, _ = report.figure(rows, out, pT)
+        written += paths
+    src = ", ".join(str(f) for f in folders) or "no results yet"
+    console.print(f"from {src}", markup=False)
+    console.print("wrote " + ", ".join(str(p) for p in written), markup=False)
+
+
+@app.command()
+def plot(
+    results: Annotated[
+        list[Path] | None,
+        typer.Argument(
+            help="Results folders (default: every folder under results/).", show_default=False
+        ),
+    ] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", help="Where fig1.png / fig1.pdf go (default as for 'table')."),
+    ] = None,
+    pT: Annotated[float, typer.Option("--pT", help="p_T [kPa] of the figure.")] = 100.0,
+) -> None:
+    """Write Figure 1 (fig1.png, fig1.pdf): analytical and DEM p_{T+dT} against dT at p_T [kPa]
+    (default 100) for Dense / Medium / Loose, Fix and Release, beside the paper's values."""
+    from thermodem import report
+
+    _folders, rows, out = _table_inputs(results, out)
+    paths, _ = report.figure(rows, out, pT)
+    typer.echo("wrote " + ", ".join(str(p) for p in paths))
+
+
 def main() -> None:  # pragma: no cover - console entry point alternative
     app()
 

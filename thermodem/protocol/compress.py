@@ -176,15 +176,14 @@ def compress_to(
             )
         dt = eng.update_dt(None if m["n_contacts"] > 0.5 * state.n else d_est)
         k = m["stiffness_dp_deps"]
-        # A packing that still rearranges is far softer than its contacts: use the secant
-        # stiffness dp/deps seen over the last interval, bounded by the contact stiffness
-        # (above) and 2 % of it (below), so the servo neither crawls nor overshoots wildly.
-        if last is not None and last[1] != 0.0:
+        # A packing that still rearranges is far softer than its contacts: when compressing
+        # towards the target from below, use the secant stiffness dp/deps seen over the last
+        # interval, bounded by the contact stiffness (above) and 20 % of it (below), so the
+        # servo does not crawl. Above the target (expanding) the full contact stiffness keeps
+        # the step small: a large expansion would un-jam the packing.
+        if err > 0.0 and last is not None and last[1] > 0.0:
             k_sec = (p - last[0]) / last[1]
-            if k_sec > 0.0:
-                k = min(k, max(k_sec, 0.02 * k))
-            else:
-                k = 0.02 * k
+            k = min(k, max(k_sec, 0.2 * k))
         # Below 10 % of the target the packing is a gas or barely jammed: its instantaneous
         # collision stiffness says nothing about the strain still needed, so the cap drives.
         if k > 0.0 and p > 0.1 * p_target:

@@ -1,0 +1,175 @@
+"""The DEM engine against Hertz theory, conservation laws and symmetry (issue 3's checks)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from thermodem import packing
+from thermodem.dem.contact import pair_forces
+from thermodem.dem.engine import Damping, Engine, EngineError
+from thermodem.dem.state import Material, State
+
+R = 0.5e-3
+MAT = Material()
+
+
+def two_spheres(gap: float, v: float = 0.0, box: float = 10e-3) -> State:
+    x = np.array([[4e-3, 5e-3, 5e-3], [4e-3 + 2 * R + gap, 5e-3, 5e-3]])
+    st = State(x=x, radius0=np.full(2, R), box=np.full(3, box))
+    st.v[0, 0] = v / 2
+    st.v[1, 0] = -v / 2
+    return st
+
+
+def eq5(delta: float) -> float:
+    """eq. (5): F = 2*sqrt(2)/3 * G/(1-nu) * R^(1/2) * delta^(3/2), identical spheres."""
+    return 2 * math.sqrt(2) / 3 * MAT.G / (1 - MAT.nu) * math.sqrt(R) * delta**1.5
+
+
+@pytest.mark.parametrize("delta_over_R", [1e-6, 1e-4, 2e-3, 1e-2])
+def test_force_overlap_equals_eq5(delta_over_R):
+    st = two_spheres(-delta_over_R * R)
+    eng = Engine(st, mu=0.0, damping=Damping("none", 0.0))
+    # force on particle 0 points away from particle 1 (-x)
+    f = -eng.F[0, 0]
+    exact = eq5(delta_over_R * R)
+    assert f == pytest.approx(exact, rel=1e-12)
+    assert eng.F[1, 0] == pytest.approx(exact, rel=1e-12)
+    assert eng.measure()["n_contacts"] == 1
+
+
+def test_head_on_duration_and_restitution():
+    """Hertz impact: t_c = (2 delta_max / v0) * (2/5) B(2/5, 1/2), restitution exactly 1."""
+    v0 = 0.05
+    st = two_spheres(1e-9, v=v0)
+    eng = Engine(st, mu=0.0, damping=Damping("none", 0.0))
+    m_star = st.mass[0] / 2
+    K = 4 / 3 * MAT.M * math.sqrt(R / 2)
+    dmax = (5 * m_star * v0**2 / (4 * K)) ** 0.4
+    integral = 0.4 * math.gamma(0.4) * math.gamma(0.5) / math.gamma(0.9)
+    tc = 2 * dmax / v0 * integral
+    eng.dt = tc / 4000
+    t_in = t_out = None
+    for _ in range(20000):
+        eng.run(1)
+        touching = eng.measure()["n_contacts"] == 1
+        if touching and t_in is None:
+            t_in = st.time
+        if t_in is not None and not touching:
+            t_out = st.time
+            break
+    assert t_out is not None
+    assert (t_out - t_in) == pytest.approx(tc, rel=5e-3)
+    v_sep = st.v[1, 0] - st.v[0, 0]  # was -v0 on approach
+    assert v_sep == pytest.approx(v0, rel=1e-6)  # rebounded: e = 1
+
+
+def test_sliding_contact_coulomb_cap_and_stick():
+    """Fixed overlap, imposed tangential velocity: F_t = k_t v_t t until it reaches mu F_n."""
+    delta = 1e-3 * R
+    st = two_spheres(-delta)
+    mu = 0.3
+    eng = Engine(st, mu=mu, damping=Damping("none", 0.0))
+    st.v[:] = 0.0
+    st.v[1, 1] = 1e-3  # j slides in +y relative to i
+    dt = 1e-7
+    kt = 8 * MAT.G_star * math.sqrt(R / 2 * delta)
+    fn = eq5(delta)
+    for n in range(1, 4001):
+        pair_forces(st.x, st.v, st.omega, st.radius, st.box, eng.edot, eng.pi, eng.pj, eng.ft,
+                    eng.pf, eng.pt, eng.pkn, eng.E_star, eng.G_star, mu, dt, 0.0, 0.0, eng.mass)
+        k = int(np.flatnonzero(np.any(eng.pf != 0, axis=1))[0])
+        ft = eng.ft[k, 1]  # friction on i, dragged along +y by j
+        stick = kt * 1e-3 * dt * n
+        if stick < mu * fn:
+            assert ft == pytest.approx(stick, rel=1e-9)
+        else:
+            assert ft == pytest.approx(mu * fn, rel=1e-12)
+    assert stick > mu * fn  # the test reached the slip regime
+
+
+@pytest.mark.parametrize("kind,z", [("fcc", 12), ("sc", 6)])
+def test_static_lattice_virial(kind, z):
+    """Love-Weber virial of a compressed lattice = (Z/2) F(delta) d / (3 V_p), exactly."""
+    d = 2 * R * (1 - 1e-3)
+    st = packing.lattice(kind, 3, R, spacing=d)
+    eng = Engine(st, mu=0.0)
+    m = eng.measure()
+    vp = d**3 / math.sqrt(2) if kind == "fcc" else d**3
+    exact = (z / 2) * eq5(2 * R - d) * d / (3 * vp)
+    assert m["p"] == pytest.approx(exact, rel=1e-9)
+    assert m["Z"] == z
+    np.testing.assert_allclose(np.diag(m["sigma"]), exact, rtol=1e-9)
+
+
+def test_translation_and_relabelling_invariance(dense_frictionless):
+    _, res = dense_frictionless
+    st = res.state
+    p0 = Engine(st.copy(), mu=0.0).measure()["p"]
+    moved = st.copy()
+    moved.x = (moved.x + np.array([0.37, 0.61, 0.93]) * moved.box) % moved.box
+    p1 = Engine(moved, mu=0.0).measure()["p"]
+    perm = np.random.default_rng(0).permutation(st.n)
+    rel = State(x=st.x[perm], radius0=st.radius0[perm], box=st.box.copy(),
+                density_scale=st.density_scale)
+    p2 = Engine(rel, mu=0.0).measure()["p"]
+    assert p1 == pytest.approx(p0, rel=1e-12)
+    assert p2 == pytest.approx(p0, rel=1e-12)
+
+
+def test_energy_conservation_frictionless(dense_frictionless):
+    """No damping, fixed cell: total energy drift < 1e-6 relative over 20 000 steps."""
+    _, res = dense_frictionless
+    st = res.state.copy()
+    rng = np.random.default_rng(1)
+    eng = Engine(st, mu=0.0, damping=Damping("none", 0.0), dt_factor=0.05)
+    e_el = eng.measure()["elastic_energy"]
+    st.v[:] = rng.normal(size=st.v.shape) * math.sqrt(0.05 * e_el / (0.5 * st.mass.sum()))
+    eng.evaluate()
+    m0 = eng.measure()
+    e0 = m0["kinetic_energy"] + m0["elastic_energy"]
+    eng.run(20000)
+    m1 = eng.measure()
+    e1 = m1["kinetic_energy"] + m1["elastic_energy"]
+    assert m1["kinetic_energy"] > 0.2 * m0["kinetic_energy"]  # it really moved
+    assert abs(e1 - e0) / e0 < 1e-6
+
+
+def test_one_and_two_threads_bitwise(dense_frictional):
+    import numba
+
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("needs 2 threads")
+    _, stages = dense_frictional
+    res = stages[-1][1]
+    out = []
+    for threads in (1, 2):
+        st = res.state.copy()
+        st.v[:] = np.random.default_rng(5).normal(scale=1e-6, size=st.v.shape)
+        eng = Engine(st, res.history, mu=0.35, damping=Damping("viscous", 0.1), threads=threads)
+        eng.run(10000)
+        out.append((st.x.copy(), st.v.copy(), eng.measure()["sigma"]))
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    for a, b in zip(out[0], out[1], strict=True):
+        assert np.array_equal(a, b)
+
+
+def test_unstable_time_step_is_detected(dense_frictionless):
+    _, res = dense_frictionless
+    st = res.state.copy()
+    eng = Engine(st, mu=0.0, damping=Damping("none", 0.0))
+    eng.dt *= 40.0  # far beyond the critical step
+    st.v[:] = np.random.default_rng(2).normal(scale=1e-2, size=st.v.shape)
+    with pytest.raises(EngineError, match="timestep_factor"):
+        eng.run(2000)
+
+
+def test_frictionless_kernel_has_no_history(dense_frictionless):
+    _, res = dense_frictionless
+    eng = Engine(res.state.copy(), mu=0.0)
+    eng.run(100)
+    assert not np.any(eng.ft) and not np.any(eng.state.omega)
+    assert len(eng.history()) == 0

@@ -1,0 +1,144 @@
+"""Sample preparation and heating against the paper and theory (issues 4 and 5)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from thermodem import packing, theory
+from thermodem.card import ExperimentCard
+from thermodem.dem.engine import Engine
+from thermodem.protocol.compress import compress_to, lattice_stage
+from thermodem.protocol.heat import heat
+from thermodem.reference import paper
+
+from .conftest import small_card
+
+
+def lattice_card(kind: str, cells: int = 3) -> ExperimentCard:
+    return ExperimentCard.model_validate(
+        {
+            "name": "lat",
+            "samples": [{"name": kind, "packing": {"kind": kind, "cells": cells},
+                         "mu_compression": 0.0}],
+            "compression": {"p_T_kPa": [10.0, 100.0, 1000.0]},
+            "heating": {"dT_K": [0.0, 1.0, 10.0, 50.0], "modes": ["fix"]},
+        }
+    )
+
+
+def test_servo_lands_within_tolerance_and_trends(dense_frictional):
+    card, stages = dense_frictional
+    tol = card.compression.stress_tolerance
+    es, zs = [], []
+    for p_T, res in stages:
+        o = res.observables
+        assert abs(o["p_kPa"] * 1e3 - p_T) / p_T < tol
+        assert o["unbalanced_force_ratio"] < card.compression.unbalanced_force_tolerance
+        es.append(o["e"])
+        zs.append(o["Z"])
+        # Z over all particles and the rattler-free Z are consistent
+        assert o["Z_mech"] >= o["Z"] * (1 - o["rattler_fraction"]) - 1e-12
+    assert es[0] > es[1]  # denser at higher stress
+    assert zs[1] > zs[0]  # more contacts at higher stress
+
+
+def test_higher_friction_gives_looser_sample(dense_frictionless, dense_frictional):
+    _, res0 = dense_frictionless  # mu = 0, 100 kPa
+    _, stages = dense_frictional  # mu = 0.1, same seed, 100 kPa last
+    e0 = res0.observables["e"]
+    e1 = stages[-1][1].observables["e"]
+    assert e1 > e0 + 0.01
+
+
+def test_lattice_shortcut_equals_dynamic_compression():
+    """A 108-sphere FCC lattice compressed by the servo lands on the exact spacing."""
+    card = lattice_card("fcc")
+    card = card.model_copy(update={"numerics": card.numerics.model_copy(
+        update={"density_scaling": 1e4})})
+    p_T = 100e3
+    st = packing.lattice("fcc", 3, 0.5e-3)
+    st.density_scale = 1e4
+    res, _ = compress_to(st, None, p_T, 0.0, card, 0.01, "fcc dynamic")
+    exact = packing.lattice_spacing_for_pressure("fcc", p_T, 0.5e-3, st.material)
+    spacing = res.state.box[0] / 3 / np.sqrt(2)
+    assert abs(res.observables["p_kPa"] * 1e3 - p_T) / p_T < card.compression.stress_tolerance
+    # d p / p = 1.5 d delta / delta and delta/d ~ 1e-4: the spacing agrees to ~1e-7
+    assert spacing == pytest.approx(exact, rel=2e-7)
+    shortcut = lattice_stage(card.samples[0], card, p_T)
+    assert shortcut.observables["p_kPa"] == pytest.approx(p_T / 1e3, rel=1e-9)
+    assert shortcut.observables["Z"] == 12
+
+
+@pytest.mark.parametrize("kind", ["fcc", "sc"])
+def test_fix_reproduces_table3(kind):
+    """All 12 cells of Table 3 per lattice within 0.1 %; dT = 0 gives dp = 0 exactly."""
+    card = lattice_card(kind)
+    table3 = paper()["table3_dem_p_kPa"][kind]
+    for p_T in (10, 100, 1000):
+        res = lattice_stage(card.samples[0], card, p_T * 1e3)
+        p_meas = res.observables["p_kPa"] * 1e3
+        for dT in (0, 1, 10, 50):
+            h = heat(res.state, res.history, float(dT), "fix", card, p_meas)
+            assert h.observables["p_kPa"] == pytest.approx(table3[p_T][dT], rel=1e-3)
+            if dT == 0:
+                assert h.observables["dp_kPa"] == 0.0
+            assert h.observables["new_contacts"] == 0
+            assert h.observables["Z"] == (12 if kind == "fcc" else 6)
+
+
+def test_fcc_fix_matches_peer_codes_to_six_digits():
+    """NOTES.md: LAMMPS and YADE give 221.367 kPa (FCC, 100 kPa, dT = 10 K); eq. 14 221.342."""
+    card = lattice_card("fcc")
+    res = lattice_stage(card.samples[0], card, 100e3)
+    h = heat(res.state, res.history, 10.0, "fix", card, 100e3)
+    assert h.observables["p_kPa"] == pytest.approx(221.367, abs=5e-4)
+    lat = theory.LATTICES["fcc"]
+    M = theory.material_variable(29e9, 0.2)
+    ana = theory.p_heated(100e3, 10.0, M, theory.packing_variable(lat.e, lat.Z), 9e-6) / 1e3
+    assert ana == pytest.approx(221.342, abs=5e-4)
+
+
+def test_release_on_perfect_lattice_leaves_p_unchanged():
+    card = lattice_card("sc")
+    card = card.model_copy(update={"heating": card.heating.model_copy(
+        update={"modes": ["fix", "release"]})})
+    res = lattice_stage(card.samples[0], card, 100e3)
+    fix = heat(res.state, res.history, 10.0, "fix", card, 100e3)
+    rel = heat(res.state, res.history, 10.0, "release", card, 100e3)
+    assert rel.observables["p_kPa"] == pytest.approx(fix.observables["p_kPa"], rel=1e-9)
+    assert rel.observables["max_displacement_m"] < 1e-12
+
+
+def test_random_fix_overestimate_and_release_relaxation(dense_frictional):
+    """Fix difference > 0 at dT = 1 K (force inhomogeneity, section 4.2.1); Release p < Fix p."""
+    card, stages = dense_frictional
+    _, res = stages[-1]
+    o = res.observables
+    p_T = o["p_kPa"] * 1e3
+    M = theory.material_variable(card.material.G_GPa * 1e9, card.material.nu)
+    P = theory.packing_variable(o["e"], o["Z"])
+    fix = heat(res.state, res.history, 1.0, "fix", card, p_T, 0.1)
+    dp_ana = theory.delta_p(p_T, 1.0, M, P, card.material.alpha_per_K)
+    dp_fix = fix.observables["dp_kPa"] * 1e3
+    assert dp_fix > 0
+    assert (dp_ana - dp_fix) / dp_fix > 0.0
+    rel = heat(res.state, res.history, 10.0, "release", card, p_T, 0.1)
+    fix10 = heat(res.state, res.history, 10.0, "fix", card, p_T, 0.1)
+    assert rel.observables["p_kPa"] < fix10.observables["p_kPa"]
+    assert rel.observables["p_fix_kPa"] == pytest.approx(fix10.observables["p_kPa"], rel=1e-12)
+    assert rel.observables["steps"] > 0
+
+
+def test_heating_conserves_mass_and_uses_reference_radius(dense_frictionless):
+    card, res = dense_frictionless
+    h = heat(res.state, res.history, 50.0, "fix", card, res.observables["p_kPa"] * 1e3)
+    np.testing.assert_array_equal(h.state.radius, res.state.radius0 * (1 + 9e-6 * 50.0))
+    np.testing.assert_array_equal(h.state.mass, res.state.mass)
+    # the heated state's engine sees the same stress as the heat stage reported
+    assert Engine(h.state, mu=0.0).measure()["p"] == pytest.approx(
+        h.observables["p_kPa"] * 1e3, rel=1e-12)
+
+
+def test_small_card_is_valid():
+    assert small_card().samples[0].packing.n_particles == 200

@@ -1,0 +1,156 @@
+"""``thermodem table`` / ``plot``: the paper's Tables 2-6 and Fig. 1 from results, missing cells
+marked; FCC and SC Fix reproduce Table 3."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+from runner_cases import CARD_REGULAR, campaign, rows_of
+from typer.testing import CliRunner
+
+from thermodem import report, theory
+from thermodem import runner as rn
+from thermodem.card import parse_card
+from thermodem.cli import app
+from thermodem.reference import paper
+
+cli = CliRunner()
+REF = paper()
+
+
+@pytest.fixture(scope="module")
+def camp(tmp_path_factory):
+    return campaign(tmp_path_factory)
+
+
+@pytest.fixture(scope="module")
+def regular(tmp_path_factory):
+    """FCC and SC (3 cells), p_T 10/100/1000 kPa, dT 0/1/10/50 K, Fix: 6 + 24 tasks, seconds."""
+    out = tmp_path_factory.mktemp("regular")
+    outcome = rn.run([(parse_card(CARD_REGULAR), "regular.yaml")], out=out, workers=1)
+    assert not outcome.failed and len(outcome.executed) == 30
+    return out / "regular_table3"
+
+
+def cells(table: report.PaperTable) -> dict[tuple, report.Cell]:
+    return {
+        (*labels, p): c for labels, cs in table.rows for p, c in zip(table.p_T, cs, strict=True)
+    }
+
+
+def test_fcc_and_sc_fix_reproduce_table3(regular):
+    assert not list(regular.joinpath("tasks").glob("*.h5")) or all(
+        "lattice" in json.loads(p.with_suffix(".json").read_text())["task"]["kind"]
+        for p in regular.joinpath("tasks").glob("*.h5")
+    )  # snapshots: none keeps only the compression states (the cache)
+    tables = {t.name: t for t in report.build_tables(report.load_rows([regular]))}
+    t3 = cells(tables["table3"])
+    assert len(t3) == 24 and tables["table3"].n_missing == 0
+    for (pk, dT, p_T), c in t3.items():
+        # within 0.1 %, or within the paper's printed digit (0.05 kPa) where that is coarser
+        assert abs(c.ours - c.paper) <= max(1e-3 * c.paper, 0.05 + 1e-9), (pk, dT, p_T, c)
+    # the figures of both LAMMPS and YADE (shared/NOTES.md), to +-1 in their last printed digit
+    assert t3[("FCC", "10", 100)].ours == pytest.approx(221.367, abs=1e-3)
+    assert t3[("FCC", "50", 100)].ours == pytest.approx(952.402, abs=1e-3)
+    assert t3[("SC", "10", 100)].ours == pytest.approx(156.742, abs=1e-3)
+    # dT = 0 is the measured p_T, and heating by 0 K leaves it exactly
+    for r in rows_of(regular):
+        if r["stage"] == "heat" and r["dT_K"] == 0.0:
+            assert r["dp_kPa"] == 0.0 and r["p_kPa"] == r["p_T_kPa"]
+    # Table 2 (analytical, exact lattices) to the paper's digit, in every cell
+    for (pk, dT, p_T), c in cells(tables["table2"]).items():
+        assert f"{c.ours:.1f}" == f"{c.paper:.1f}", (pk, dT, p_T)
+    # DEM above eq. 14 by assumption (iv) (overlap neglected in d), by at most 0.1 %
+    for (pk, dT, p_T), c in t3.items():
+        if dT != "0":
+            ana = cells(tables["table2"])[(pk, dT, p_T)].ours
+            assert 0 <= (c.ours - ana) / ana < 1e-3
+
+
+def test_tables_mark_what_is_not_computed(camp, tmp_path):
+    res = cli.invoke(app, ["table", str(camp.root), "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    tables = {
+        t.name: t
+        for t in report.build_tables(
+            report.load_rows([camp.root / "lattice_small", camp.root / "random_small"])
+        )
+    }
+    assert [tables[n].n_missing for n in ("table2", "table3", "table4", "table5", "table6")] == [
+        0,
+        20,
+        16,
+        26,
+        26,
+    ]
+    t4 = cells(tables["table4"])
+    st = next(r for r in rows_of(camp.random_dir) if r["stage"] == "compress")
+    assert t4[("Dense", "e_T", 10)].ours == st["e"] and t4[("Dense", "e_T", 10)].paper == 0.5749
+    assert t4[("Dense", "Z_T", 100)].ours is None and t4[("Dense", "Z_T", 100)].paper == 5.895
+    fix = next(r for r in rows_of(camp.random_dir) if r.get("mode") == "fix")
+    assert cells(tables["table5"])[("Dense", "1", 10)].ours == fix["difference_percent"]
+
+    md = (tmp_path / "tables.md").read_text()
+    assert "## Table 3." in md and "## Table 6." in md
+    assert "| FCC | 10 | 87.36 \\| 87.4 | 221.37 \\| 221.4 | — \\| 1234.2 |" in md
+    assert "| SC | 50 | — \\| 274.8 | — \\| 455.3 | — \\| 1615.7 |" in md
+    assert "20 of 24 cells not computed yet (—)." in md
+    assert f"| Dense | 1 | {fix['difference_percent']:.2f}% \\| 5.2% | — \\| 6.0% |" in md
+    with open(tmp_path / "table5_fix_difference_percent.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 27
+    dense = next(
+        r for r in rows if r["Packing"] == "Dense" and r["ΔT"] == "1" and r["p_T_kPa"] == "10"
+    )
+    assert float(dense["ours"]) == fix["difference_percent"] and dense["paper"] == "5.2"
+    assert sum(r["ours"] == "" for r in rows) == 26
+    for name in report.CSV_NAMES.values():
+        assert (tmp_path / name).is_file()
+    assert "ours | paper" in res.output and "not computed yet" in res.output
+
+
+def test_table_default_reads_every_folder_under_results(camp, tmp_path, monkeypatch):
+    camp.copy(tmp_path / "results")
+    monkeypatch.chdir(tmp_path)
+    res = cli.invoke(app, ["table", "--figure", "--pT", "10"])
+    assert res.exit_code == 0, res.output
+    for name in ("tables.md", "fig1.png", "fig1.pdf", "table3_dem_p_kPa.csv"):
+        assert (tmp_path / "results" / name).is_file(), name
+    assert "lattice_small" in res.output and "random_small" in res.output
+
+
+def test_figure_1(camp, tmp_path):
+    res = cli.invoke(app, ["plot", str(camp.random_dir), "--out", str(tmp_path), "--pT", "10"])
+    assert res.exit_code == 0, res.output
+    png = (tmp_path / "fig1.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and (tmp_path / "fig1.pdf").read_bytes()[:4] == b"%PDF"
+    rows = rows_of(camp.random_dir)
+    _, data = report.figure(rows, tmp_path, p_T=10.0)
+    dense = data["samples"]["dense"]
+    st = next(r for r in rows if r["stage"] == "compress")
+    fix = next(r for r in rows if r.get("mode") == "fix")
+    rel = next(r for r in rows if r.get("mode") == "release")
+    assert dense["dem_fix"] == [(0.0, st["p_kPa"]), (1.0, fix["p_kPa"])]
+    assert dense["dem_release"] == [(0.0, st["p_kPa"]), (1.0, rel["p_kPa"])]
+    i1 = data["dT_K"].index(1.0)
+    assert dense["analytical_ours"][i1] == pytest.approx(fix["p_analytical_kPa"], rel=1e-12)
+    assert "analytical_ours" not in data["samples"]["medium"]  # no medium sample was run
+    # the paper's DEM points, recovered from Tables 4-5 (dense, 100 kPa, dT = 10: eq. 14 gives
+    # 164.3502 kPa from Table 4, and Table 5 says eq. 14 is 4.5 % above DEM in dp)
+    _, d100 = report.figure(rows, tmp_path, p_T=100.0)
+    pts = dict(d100["samples"]["dense"]["paper_fix"])
+    assert pts[10.0] == pytest.approx(100 + 64.3502 / 1.045, rel=1e-6)
+    M = theory.material_variable(29e9, 0.2)
+    P = theory.packing_variable(0.6485, 5.268)
+    dp = theory.delta_p(1e5, 50, M, P, 9e-6) / 1e3
+    assert dict(d100["samples"]["medium"]["paper_release"])[50.0] == pytest.approx(
+        100 + dp / 1.142, rel=1e-12
+    )
+
+
+def test_sample_names_map_to_the_papers_rows():
+    assert [
+        report.paper_name(n) for n in ("Dense", "MEDIUM", "loose", "FCC", "sc", "random400")
+    ] == ["dense", "medium", "loose", "fcc", "sc", None]
