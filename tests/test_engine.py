@@ -79,8 +79,27 @@ def test_sliding_contact_coulomb_cap_and_stick():
     kt = 8 * MAT.G_star * math.sqrt(R / 2 * delta)
     fn = eq5(delta)
     for n in range(1, 4001):
-        pair_forces(st.x, st.v, st.omega, st.radius, st.box, eng.edot, eng.pi, eng.pj, eng.ft,
-                    eng.pf, eng.pt, eng.pkn, eng.E_star, eng.G_star, mu, dt, 0.0, 0.0, eng.mass)
+        pair_forces(
+            st.x,
+            st.v,
+            st.omega,
+            st.radius,
+            st.box,
+            eng.edot,
+            eng.pi,
+            eng.pj,
+            eng.ft,
+            eng.pf,
+            eng.pt,
+            eng.pkn,
+            eng.E_star,
+            eng.G_star,
+            mu,
+            dt,
+            0.0,
+            0.0,
+            eng.mass,
+        )
         k = int(np.flatnonzero(np.any(eng.pf != 0, axis=1))[0])
         ft = eng.ft[k, 1]  # friction on i, dragged along +y by j
         stick = kt * 1e-3 * dt * n
@@ -113,8 +132,9 @@ def test_translation_and_relabelling_invariance(dense_frictionless):
     moved.x = (moved.x + np.array([0.37, 0.61, 0.93]) * moved.box) % moved.box
     p1 = Engine(moved, mu=0.0).measure()["p"]
     perm = np.random.default_rng(0).permutation(st.n)
-    rel = State(x=st.x[perm], radius0=st.radius0[perm], box=st.box.copy(),
-                density_scale=st.density_scale)
+    rel = State(
+        x=st.x[perm], radius0=st.radius0[perm], box=st.box.copy(), density_scale=st.density_scale
+    )
     p2 = Engine(rel, mu=0.0).measure()["p"]
     assert p1 == pytest.approx(p0, rel=1e-12)
     assert p2 == pytest.approx(p0, rel=1e-12)
@@ -127,14 +147,15 @@ def test_energy_conservation_frictionless(dense_frictionless):
     rng = np.random.default_rng(1)
     eng = Engine(st, mu=0.0, damping=Damping("none", 0.0), dt_factor=0.05)
     e_el = eng.measure()["elastic_energy"]
-    st.v[:] = rng.normal(size=st.v.shape) * math.sqrt(0.05 * e_el / (0.5 * st.mass.sum()))
+    st.v[:] = rng.normal(size=st.v.shape) * math.sqrt(1e-4 * e_el / (0.5 * st.mass.sum()))
     eng.evaluate()
     m0 = eng.measure()
     e0 = m0["kinetic_energy"] + m0["elastic_energy"]
     eng.run(20000)
     m1 = eng.measure()
     e1 = m1["kinetic_energy"] + m1["elastic_energy"]
-    assert m1["kinetic_energy"] > 0.2 * m0["kinetic_energy"]  # it really moved
+    assert m1["kinetic_energy"] > 0.2 * m0["kinetic_energy"]  # it really moves
+    assert m1["n_contacts"] > 3 * st.n  # and stays a jammed, dense packing
     assert abs(e1 - e0) / e0 < 1e-6
 
 
@@ -169,7 +190,11 @@ def test_unstable_time_step_is_detected(dense_frictionless):
 
 def test_frictionless_kernel_has_no_history(dense_frictionless):
     _, res = dense_frictionless
-    eng = Engine(res.state.copy(), mu=0.0)
+    st = res.state.copy()
+    st.omega[:] = np.random.default_rng(0).normal(size=st.omega.shape)
+    omega0 = st.omega.copy()
+    eng = Engine(st, mu=0.0)
     eng.run(100)
-    assert not np.any(eng.ft) and not np.any(eng.state.omega)
+    assert not np.any(eng.ft)
+    assert np.array_equal(st.omega, omega0)  # no torques at mu = 0
     assert len(eng.history()) == 0

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from cards import small_card
 
 from thermodem import packing, theory
 from thermodem.card import ExperimentCard
@@ -12,15 +13,14 @@ from thermodem.protocol.compress import compress_to, lattice_stage
 from thermodem.protocol.heat import heat
 from thermodem.reference import paper
 
-from .conftest import small_card
-
 
 def lattice_card(kind: str, cells: int = 3) -> ExperimentCard:
     return ExperimentCard.model_validate(
         {
             "name": "lat",
-            "samples": [{"name": kind, "packing": {"kind": kind, "cells": cells},
-                         "mu_compression": 0.0}],
+            "samples": [
+                {"name": kind, "packing": {"kind": kind, "cells": cells}, "mu_compression": 0.0}
+            ],
             "compression": {"p_T_kPa": [10.0, 100.0, 1000.0]},
             "heating": {"dT_K": [0.0, 1.0, 10.0, 50.0], "modes": ["fix"]},
         }
@@ -43,19 +43,21 @@ def test_servo_lands_within_tolerance_and_trends(dense_frictional):
     assert zs[1] > zs[0]  # more contacts at higher stress
 
 
-def test_higher_friction_gives_looser_sample(dense_frictionless, dense_frictional):
-    _, res0 = dense_frictionless  # mu = 0, 100 kPa
-    _, stages = dense_frictional  # mu = 0.1, same seed, 100 kPa last
-    e0 = res0.observables["e"]
+def test_higher_friction_gives_looser_sample(dense_frictional, loose_frictional):
+    _, stages = dense_frictional  # mu = 0.1, 100 kPa last
+    _, loose = loose_frictional  # mu = 0.34, same gas, 100 kPa
     e1 = stages[-1][1].observables["e"]
-    assert e1 > e0 + 0.01
+    e2 = loose.observables["e"]
+    assert e2 > e1 + 0.01
+    assert loose.observables["Z"] < stages[-1][1].observables["Z"]
 
 
 def test_lattice_shortcut_equals_dynamic_compression():
     """A 108-sphere FCC lattice compressed by the servo lands on the exact spacing."""
     card = lattice_card("fcc")
-    card = card.model_copy(update={"numerics": card.numerics.model_copy(
-        update={"density_scaling": 1e4})})
+    card = card.model_copy(
+        update={"numerics": card.numerics.model_copy(update={"density_scaling": 1e4})}
+    )
     p_T = 100e3
     st = packing.lattice("fcc", 3, 0.5e-3)
     st.density_scale = 1e4
@@ -80,7 +82,9 @@ def test_fix_reproduces_table3(kind):
         p_meas = res.observables["p_kPa"] * 1e3
         for dT in (0, 1, 10, 50):
             h = heat(res.state, res.history, float(dT), "fix", card, p_meas)
-            assert h.observables["p_kPa"] == pytest.approx(table3[p_T][dT], rel=1e-3)
+            # within 0.1 %, or within the paper's printed digit (0.05 kPa) where that is coarser
+            tol = max(1e-3 * table3[p_T][dT], 0.05)
+            assert abs(h.observables["p_kPa"] - table3[p_T][dT]) <= tol
             if dT == 0:
                 assert h.observables["dp_kPa"] == 0.0
             assert h.observables["new_contacts"] == 0
@@ -93,16 +97,17 @@ def test_fcc_fix_matches_peer_codes_to_six_digits():
     res = lattice_stage(card.samples[0], card, 100e3)
     h = heat(res.state, res.history, 10.0, "fix", card, 100e3)
     assert h.observables["p_kPa"] == pytest.approx(221.367, abs=5e-4)
-    lat = theory.LATTICES["fcc"]
     M = theory.material_variable(29e9, 0.2)
-    ana = theory.p_heated(100e3, 10.0, M, theory.packing_variable(lat.e, lat.Z), 9e-6) / 1e3
+    # NOTES' 221.342 uses Table 1's rounded e_T = 0.3505; the exact FCC e gives 221.3435
+    ana = theory.p_heated(100e3, 10.0, M, theory.packing_variable(0.3505, 12), 9e-6) / 1e3
     assert ana == pytest.approx(221.342, abs=5e-4)
 
 
 def test_release_on_perfect_lattice_leaves_p_unchanged():
     card = lattice_card("sc")
-    card = card.model_copy(update={"heating": card.heating.model_copy(
-        update={"modes": ["fix", "release"]})})
+    card = card.model_copy(
+        update={"heating": card.heating.model_copy(update={"modes": ["fix", "release"]})}
+    )
     res = lattice_stage(card.samples[0], card, 100e3)
     fix = heat(res.state, res.history, 10.0, "fix", card, 100e3)
     rel = heat(res.state, res.history, 10.0, "release", card, 100e3)
@@ -137,7 +142,8 @@ def test_heating_conserves_mass_and_uses_reference_radius(dense_frictionless):
     np.testing.assert_array_equal(h.state.mass, res.state.mass)
     # the heated state's engine sees the same stress as the heat stage reported
     assert Engine(h.state, mu=0.0).measure()["p"] == pytest.approx(
-        h.observables["p_kPa"] * 1e3, rel=1e-12)
+        h.observables["p_kPa"] * 1e3, rel=1e-12
+    )
 
 
 def test_small_card_is_valid():

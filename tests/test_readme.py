@@ -35,7 +35,8 @@ def test_readme_has_the_predict_examples():
 
 
 @pytest.mark.parametrize(("cmd", "expected"), BLOCKS, ids=[c for c, _ in BLOCKS])
-def test_readme_predict_output_is_real(cmd, expected):
+def test_readme_predict_output_is_real(cmd, expected, monkeypatch):
+    monkeypatch.chdir(ROOT)  # the README's paths (examples/...) are relative to the project
     res = CliRunner().invoke(app, shlex.split(cmd)[1:], env={"COLUMNS": "80"})
     assert res.exit_code == 0
 

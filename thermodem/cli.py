@@ -68,9 +68,13 @@ def _main(
 @app.command()
 def predict(
     pT: Annotated[
-        str,
-        typer.Option("--pT", help="Initial isotropic stress p_T [kPa]; one value or a comma list."),
-    ] = "10,100,1000",
+        str | None,
+        typer.Option(
+            "--pT",
+            help="Initial isotropic stress p_T [kPa]; one value or a comma list. "
+            "[default: 10,100,1000]",
+        ),
+    ] = None,
     dT: Annotated[
         str | None,
         typer.Option(
@@ -94,8 +98,13 @@ def predict(
         typer.Option("--Z", help="Explicit mean coordination number Z_T [-] (with --e)."),
     ] = None,
     material: Annotated[
-        str, typer.Option("--material", help="Named material: glass (Table 1).")
-    ] = "glass",
+        str | None,
+        typer.Option(
+            "--material",
+            help="Named material: glass (Table 1) [default: glass; with --from: the snapshot's "
+            "own material if it has one].",
+        ),
+    ] = None,
     G: Annotated[
         float | None, typer.Option("--G", help="Shear modulus G [GPa] (overrides --material).")
     ] = None,
@@ -119,21 +128,55 @@ def predict(
         bool, typer.Option("--delta", help="Show dp = p_{T+dT} - p_T [kPa] instead of p_{T+dT}.")
     ] = False,
     digits: Annotated[
-        int, typer.Option("--digits", min=0, max=12, help="Decimals printed (table only).")
-    ] = 1,
+        int | None,
+        typer.Option(
+            "--digits",
+            min=0,
+            max=12,
+            help="Decimals printed (table only). [default: 1; 3 with --from]",
+        ),
+    ] = None,
     as_json: Annotated[
         bool, typer.Option("--json", help="Print machine-readable JSON (full precision).")
     ] = False,
+    from_path: Annotated[
+        Path | None,
+        typer.Option(
+            "--from",
+            help="Error budget of eq. (14) for this packing: a thermodem H5MD snapshot (.h5) or "
+            "a LAMMPS data file (atom_style sphere, SI units). Its own p_T, e and Z are used; "
+            "prints eq. (14) and three corrections up to the exact Fix stress.",
+            show_default=False,
+        ),
+    ] = None,
 ) -> None:
     """Predict p_{T+dT} [kPa] after heating by dT [K] with particle centres fixed (eq. 14).
 
     Stresses in kPa, temperatures in K, G in GPa, alpha in 1/K. Example (Table 2):
     thermodem predict --packing fcc --pT 10,100,1000 --dT 0,1,10,50
+
+    With --from PACKING: the error budget of eq. (14) for that packing, in four steps (eq. 14;
+    each contact's own overlap; plus the contacts the growth closes; plus the exact branch
+    lengths = the DEM Fix stress). No dynamics is run.
     """
+    if from_path is not None:
+        given = {"--pT": pT, "--packing": packing, "--e": e, "--Z": Z, "--target": target}
+        clash = [name for name, v in given.items() if v is not None]
+        if delta:
+            clash.append("--delta")
+        if clash:
+            _fail(
+                f"--from takes p_T, e and Z from the packing and prints p and dp: drop "
+                f"{', '.join(clash)}"
+            )
+        _predict_from(from_path, dT, material, G, nu, alpha, digits, as_json)
+        return
+
     from thermodem import predict as pr
     from thermodem.theory import TheoryInputError
 
-    p_T = _floats(pT, "--pT")
+    p_T = _floats(pT if pT is not None else "10,100,1000", "--pT")
+    digits = 1 if digits is None else digits
     targets = _floats(target, "--target")
     if targets is not None and dT is not None:
         _fail("give --dT (forward) or --target (inverse), not both")
@@ -158,6 +201,37 @@ def predict(
     Console().print(
         pr.render(mat, packs, rows, inverse_mode=targets is not None, delta=delta, digits=digits)
     )
+
+
+def _predict_from(
+    path: Path,
+    dT: str | None,
+    material: str | None,
+    G: float | None,
+    nu: float | None,
+    alpha: float | None,
+    digits: int | None,
+    as_json: bool,
+) -> None:
+    """``predict --from``: read the packing, compute the four-step budget (thermodem.budget)."""
+    from thermodem import budget as bd
+    from thermodem.snapshot import SnapshotError
+    from thermodem.theory import TheoryInputError
+
+    dTs = _floats(dT, "--dT") if dT is not None else [1.0, 10.0, 50.0]
+    try:
+        src = bd.load(path, material, G, nu, alpha)
+        result = bd.error_budget(src.state, dTs, src.material)
+    except (SnapshotError, TheoryInputError, ValueError) as exc:
+        _fail(str(exc))
+    if as_json:
+        import json
+
+        sys.stdout.write(json.dumps(bd.as_json(src, result), indent=2) + "\n")
+        return
+    from rich.console import Console
+
+    Console().print(bd.render(src, result, digits=3 if digits is None else digits))
 
 
 @app.command()
@@ -390,6 +464,30 @@ def plot(
     _folders, rows, out = _table_inputs(results, out)
     paths, _ = report.figure(rows, out, pT)
     typer.echo("wrote " + ", ".join(str(p) for p in paths))
+
+
+@app.command()
+def bench(
+    steps: Annotated[int, typer.Option("--steps", help="Time steps timed per run.")] = 10000,
+    threads: Annotated[
+        str | None, typer.Option("--threads", help="Comma list of thread counts (default 1,all).")
+    ] = None,
+    lammps: Annotated[
+        bool, typer.Option("--lammps", help="Also time LAMMPS (Debian 'lammps') on the same state.")
+    ] = False,
+    export: Annotated[
+        Path | None,
+        typer.Option("--export-lammps", help="Write the state as a LAMMPS data file + input here."),
+    ] = None,
+    jit: Annotated[bool, typer.Option("--jit/--no-jit", help="Measure Numba JIT cold/warm.")] = True,
+) -> None:
+    """Benchmark the engine on the standard dense state (5093 spheres at 1000 kPa, mu = 0.35,
+    fixed cell): particle-steps/s on 1 and 2 threads, rebuilds, pairs, JIT time. Prints figures;
+    it is not a test. The state is prepared once and cached in results/bench/."""
+    from thermodem import bench as b
+
+    t = [int(v) for v in _floats(threads, "--threads")] if threads else None
+    b.main(steps=steps, threads=t, lammps=lammps, lammps_dir=export, jit=jit, log=typer.echo)
 
 
 def main() -> None:  # pragma: no cover - console entry point alternative

@@ -57,6 +57,7 @@ class Engine:
         skin: float | None = None,
         dt_factor: float = 0.2,
         threads: int | None = None,
+        general_kernel: bool = False,
     ) -> None:
         if mu < 0 or not math.isfinite(mu):
             raise EngineError(f"mu = {mu}: friction must be a finite number >= 0")
@@ -69,6 +70,9 @@ class Engine:
                 f"damping model {self.damping.model!r}: one of {list(DAMPING_MODELS)}"
             )
         self.threads = threads
+        # general_kernel=True runs the frictional kernel even at mu = 0 (tangential history,
+        # rotations): only to test and time the frictionless specialisation against it.
+        self.general_kernel = bool(general_kernel)
         self.mu = float(mu)
         self.dt_factor = float(dt_factor)
         mat = state.material
@@ -99,7 +103,7 @@ class Engine:
 
     @property
     def frictional(self) -> bool:
-        return self.mu > 0.0
+        return self.mu > 0.0 or self.general_kernel
 
     @property
     def _mu_kernel(self) -> float:

@@ -1,0 +1,211 @@
+"""`thermodem bench`: engine throughput on the standard dense state, beside LAMMPS if wanted.
+
+The standard state: 5093 glass spheres (R = 0.5 mm, the paper's 20 mm cube at e = 2.0, seed 1),
+compressed with the Dense protocol (mu = 0.01) to p = 1000 kPa, then held in a fixed cell with
+mu = 0.35 and no damping (so thermodem and LAMMPS do the same work). Prepared once and cached as an
+H5MD snapshot. This is a benchmark that prints figures, not a test.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+STANDARD = Path("results") / "bench" / "standard_state.h5"
+
+_JIT_PROBE = """
+import time
+t0 = time.perf_counter()
+import numpy as np
+from thermodem import packing
+from thermodem.dem.engine import Engine, Damping
+st = packing.lattice('fcc', 3, 0.5e-3, spacing=0.999e-3)
+for mu in (0.0, 0.35):
+    e = Engine(st.copy(), mu=mu, damping=Damping('local', 0.1))
+    e.run(10)
+    e.measure()
+print(time.perf_counter() - t0)
+"""
+
+
+def standard_card():
+    from thermodem.card import ExperimentCard
+
+    return ExperimentCard.model_validate(
+        {
+            "name": "bench",
+            "samples": [
+                {
+                    "name": "dense",
+                    "packing": {"kind": "random", "box_side_mm": 20.0, "seed": 1},
+                    "mu_compression": 0.01,
+                }
+            ],
+            "compression": {"p_T_kPa": [1000.0]},
+            "heating": {"dT_K": [0.0], "modes": ["fix"]},
+            "numerics": {"threads": 1},
+        }
+    )
+
+
+def standard_state(path: Path = STANDARD, log=print):
+    """(State, ContactHistory) of the standard dense state; prepared and cached on first use."""
+    from thermodem.snapshot import read_snapshot, write_snapshot
+
+    if path.exists():
+        st, hist, _, _ = read_snapshot(path)
+        return st, hist
+    from thermodem.protocol.compress import compress_chain
+
+    card = standard_card()
+    log(f"preparing the standard state (5093 spheres to 1000 kPa) -> {path}")
+    t0 = time.perf_counter()
+    res = None
+    for _, res in compress_chain(card.samples[0], card):
+        pass
+    log(f"  prepared in {time.perf_counter() - t0:.0f} s: p = {res.observables['p_kPa']:.1f} kPa, "
+        f"e = {res.observables['e']:.4f}, Z = {res.observables['Z']:.3f}")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_snapshot(path, res.state, res.history, res.observables, card.model_dump(mode="json"))
+    return res.state, res.history
+
+
+def time_engine(state, history, threads: int, steps: int, repeats: int = 3) -> dict:
+    """Median wall time of ``steps`` held-state steps (mu = 0.35, no damping) on ``threads``."""
+    from thermodem.dem.engine import Damping, Engine
+
+    walls = []
+    for _ in range(repeats):
+        st = state.copy()
+        eng = Engine(st, history, mu=0.35, damping=Damping("none", 0.0), threads=threads)
+        eng.run(50)  # warm-up (JIT from cache, caches)
+        r0 = eng.rebuilds
+        t0 = time.perf_counter()
+        eng.run(steps)
+        walls.append(time.perf_counter() - t0)
+    wall = statistics.median(walls)
+    m = eng.measure()
+    return {
+        "threads": threads,
+        "wall_s": wall,
+        "walls_s": walls,
+        "steps_per_s": steps / wall,
+        "particle_steps_per_s": st.n * steps / wall,
+        "rebuilds": eng.rebuilds - r0,
+        "pairs": int(eng.pi.size),
+        "contacts": m["n_contacts"],
+        "dt_s": eng.dt,
+    }
+
+
+def jit_times() -> dict:
+    """Import + compile + first call of the engine kernels in a fresh interpreter: cold (empty
+    Numba cache) and warm (the cache from ``cache=True``)."""
+    out = {}
+    cold_dir = tempfile.mkdtemp(prefix="thermodem-jit-")
+    try:
+        for label, env in (("cold", {"NUMBA_CACHE_DIR": cold_dir}), ("warm", {"NUMBA_CACHE_DIR": cold_dir})):
+            res = subprocess.run([sys.executable, "-c", _JIT_PROBE], capture_output=True, text=True,
+                                 env={**os.environ, **env}, check=True)
+            out[label] = float(res.stdout.strip().splitlines()[-1])
+    finally:
+        shutil.rmtree(cold_dir, ignore_errors=True)
+    return out
+
+
+LAMMPS_INPUT = """# thermodem bench: the same state, contact law and step in LAMMPS (pair_style granular)
+units           si
+atom_style      sphere
+boundary        p p p
+newton          off
+comm_modify     vel yes
+read_data       {data}
+pair_style      granular
+# hertz/material E eta_n0 nu; mindlin: k_t from the material, no damping, mu = 0.35
+pair_coeff      * * hertz/material {E:.6e} 0.0 {nu} tangential mindlin NULL 0.0 0.35 damping viscoelastic
+neighbor        {skin:.6e} bin
+neigh_modify    delay 0 every 1 check yes
+fix             1 all nve/sphere
+timestep        {dt:.6e}
+thermo          1000
+run             {steps}
+"""
+
+
+def export_lammps(state, directory: Path, dt: float, steps: int, skin: float) -> Path:
+    """Write the state as a LAMMPS data file plus an input script timing ``steps`` steps."""
+    from thermodem.snapshot import write_lammps_data
+
+    directory.mkdir(parents=True, exist_ok=True)
+    data = directory / "standard_state.data"
+    write_lammps_data(data, state)
+    mat = state.material
+    script = directory / "in.bench"
+    script.write_text(LAMMPS_INPUT.format(data=data.name, E=2 * mat.G * (1 + mat.nu), nu=mat.nu,
+                                          skin=skin, dt=dt, steps=steps))
+    return script
+
+
+def run_lammps(script: Path, ranks: int) -> float | None:
+    """Loop time [s] of the LAMMPS run, or None if LAMMPS is not installed."""
+    lmp = shutil.which("lmp") or shutil.which("lmp_serial")
+    if lmp is None:
+        return None
+    cmd = [lmp, "-in", script.name, "-log", "none", "-screen", "none", "-echo", "none"]
+    if ranks > 1:
+        mpirun = shutil.which("mpirun")
+        if mpirun is None:
+            return None
+        cmd = [mpirun, "--allow-run-as-root", "--oversubscribe", "-np", str(ranks), *cmd]
+    cmd[cmd.index("-screen") + 1] = "lammps.out"
+    subprocess.run(cmd, cwd=script.parent, check=True, capture_output=True)
+    for line in (script.parent / "lammps.out").read_text().splitlines():
+        if line.startswith("Loop time of"):
+            return float(line.split()[3])
+    return None
+
+
+def main(steps: int = 10000, threads: list[int] | None = None, lammps: bool = False,
+         lammps_dir: Path | None = None, jit: bool = True, log=print) -> dict:
+    import numba
+
+    state, history = standard_state(log=log)
+    threads = threads or sorted({1, numba.config.NUMBA_NUM_THREADS})
+    out = {"n": state.n, "steps": steps, "runs": []}
+    for t in threads:
+        r = time_engine(state, history, t, steps)
+        out["runs"].append(r)
+        log(f"thermodem {t} thread(s): {r['particle_steps_per_s'] / 1e6:.2f} M particle-steps/s, "
+            f"{r['steps_per_s']:.0f} steps/s, rebuilds {r['rebuilds']}, pairs {r['pairs']}, "
+            f"contacts {r['contacts']} (median of {len(r['walls_s'])}: "
+            f"{', '.join(f'{w:.2f}' for w in r['walls_s'])} s)")
+    if len(out["runs"]) > 1:
+        log(f"  2-thread / 1-thread speed-up: "
+            f"{out['runs'][1]['steps_per_s'] / out['runs'][0]['steps_per_s']:.2f}x")
+    if jit:
+        out["jit"] = jit_times()
+        log(f"JIT (import + compile + first call): cold {out['jit']['cold']:.1f} s, "
+            f"warm {out['jit']['warm']:.1f} s")
+    if lammps or lammps_dir:
+        d = lammps_dir or Path("results") / "bench" / "lammps"
+        skin = 0.1 * 2 * float(np.mean(state.radius0))
+        script = export_lammps(state, d, out["runs"][0]["dt_s"], steps, skin)
+        log(f"LAMMPS data file and input written to {d}")
+        if lammps:
+            for ranks in (1, 2):
+                loop = run_lammps(script, ranks)
+                if loop is None:
+                    log(f"LAMMPS {ranks} rank(s): not available")
+                    continue
+                out[f"lammps_{ranks}"] = loop
+                log(f"LAMMPS {ranks} rank(s): {state.n * steps / loop / 1e6:.2f} M particle-steps/s "
+                    f"({loop:.2f} s)")
+    return out
