@@ -332,3 +332,14 @@ def test_validate_imports_neither_numba_nor_h5py():
     )
     assert res.returncode == 0, res.stderr
     assert "HEAVY []" in res.stdout
+
+
+def test_numerics_preset_fills_unset_fields_and_explicit_values_win():
+    from thermodem.card import PRESETS, NumericsCard
+
+    fast = NumericsCard.model_validate({"preset": "fast"})
+    assert fast.density_scaling == PRESETS["fast"]["density_scaling"]
+    assert fast.timestep_factor == PRESETS["fast"]["timestep_factor"]
+    mine = NumericsCard.model_validate({"preset": "fast", "timestep_factor": 0.1})
+    assert mine.timestep_factor == 0.1 and mine.density_scaling == 1e6
+    assert NumericsCard.model_validate({"preset": "balanced"}) == NumericsCard(preset="balanced")

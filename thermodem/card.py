@@ -321,8 +321,30 @@ class ReleaseCard(_Card):
 
 
 # ----------------------------------------------------------------------------- numerics/output
+# Named numerics blocks a card can pick (`numerics: {preset: fast}`); fields the card sets itself
+# win. Measured trade of each: README, "Speed against accuracy" (thermodem tradeoff).
+PRESETS: dict[str, dict[str, float]] = {
+    "fast": {"density_scaling": 1e6, "timestep_factor": 0.35},
+    "balanced": {"density_scaling": 1e5, "timestep_factor": 0.2},
+    "paper": {"density_scaling": 1e4, "timestep_factor": 0.1},
+}
+
+
 class NumericsCard(_Card):
     """Integration and neighbour-search settings."""
+
+    preset: Literal["fast", "balanced", "paper"] | None = Field(
+        None,
+        description="Named numerics block: 'fast', 'balanced' (the defaults) or 'paper'; it "
+        "fills density_scaling and timestep_factor where the card does not set them.",
+    )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _apply_preset(cls, data: Any) -> Any:
+        if isinstance(data, dict) and data.get("preset") in PRESETS:
+            data = {**PRESETS[data["preset"]], **data}
+        return data
 
     timestep_factor: float = Field(
         0.2, gt=0, le=1, description="Time step = factor * sqrt(m_min / k_max) [-], in (0, 1]."

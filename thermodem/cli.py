@@ -490,6 +490,28 @@ def bench(
     b.main(steps=steps, threads=t, lammps=lammps, lammps_dir=export, jit=jit, log=typer.echo)
 
 
+@app.command()
+def tradeoff(
+    card: Annotated[Path, typer.Argument(help="Card with a random sample.")],
+    sample: Annotated[
+        str | None, typer.Option("--sample", help="Sample name (default: the first random one).")
+    ] = None,
+    n: Annotated[
+        int | None, typer.Option("--n", help="Number of spheres (default: the card's).")
+    ] = 1000,
+    pT: Annotated[float, typer.Option("--pT", help="p_T of the comparison [kPa].")] = 100.0,
+    dT: Annotated[float, typer.Option("--dT", help="Temperature increment [K].")] = 10.0,
+    out: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("results/tradeoff"),
+) -> None:
+    """Measure the speed/accuracy trade: prepare and heat one random sample at a ladder of
+    numerics (density scaling, time-step factor, strain rate, tolerances) and report wall time
+    and the errors in e_T, Z_T, Fix and Release dp against the highest-fidelity setting, as a
+    table (tradeoff.md) and a Pareto plot (tradeoff.png). Stresses in kPa, dT in K."""
+    from thermodem import tradeoff as t
+
+    t.main(card, sample, n, pT, dT, out, log=typer.echo)
+
+
 def main() -> None:  # pragma: no cover - console entry point alternative
     app()
 

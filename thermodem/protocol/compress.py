@@ -26,6 +26,9 @@ if TYPE_CHECKING:
     from thermodem.card import ExperimentCard, SampleCard
 
 
+QUASI_STATIC_I = 1e-3  # inertial numbers below this are the quasi-static regime (GDR MiDi)
+
+
 def damping_of(card_damping) -> Damping:
     return Damping(model=card_damping.model, coefficient=card_damping.coefficient)
 
@@ -134,6 +137,9 @@ def compress_to(
     steps0 = eng.steps
     best = None
     last = None
+    i_max = 0.0  # largest inertial number I = eps_dot d sqrt(rho s / p) once the packing carries load
+    rho_s = state.material.density * state.density_scale
+    diameter = 2.0 * radius
     while True:
         m = eng.measure()
         p = m["p"]
@@ -191,6 +197,8 @@ def compress_to(
         else:
             rate = cap
         rate = max(-cap, min(cap, rate))
+        if p > 0.1 * p_target:
+            i_max = max(i_max, abs(rate) * diameter * math.sqrt(rho_s / p))
         eng.set_strain_rate(-rate)  # positive rate compresses
         eng.run(n_check)
         last = (p, rate * n_check * dt)  # stress before, compressive strain applied
