@@ -1,0 +1,69 @@
+# The card as run by thermodem 0.1.0 (from experiments/regular_fix.yaml); every default filled in.
+name: regular_fix
+description: Morimoto, O'Sullivan & Taborda - regular packings. FCC (3 cells per side, 108 spheres) and
+  SC (5 cells per side, 125 spheres, the paper's N), compressed frictionless to each p_T, then heated
+  with the particle centres fixed.
+material:
+  G_GPa: 29.0
+  nu: 0.2
+  density_kg_m3: 2700.0
+  alpha_per_K: 9.0e-06
+samples:
+- name: fcc
+  packing:
+    kind: fcc
+    cells: 3
+    radius_mm: 0.5
+  mu_compression: 0.0
+- name: sc
+  packing:
+    kind: sc
+    cells: 5
+    radius_mm: 0.5
+  mu_compression: 0.0
+compression:
+  p_T_kPa:
+  - 10.0
+  - 100.0
+  - 1000.0
+  approach_kPa: 1.0
+  approach_max_strain_rate_per_s: 0.01
+  max_strain_rate_per_s: 0.002
+  approach_tolerance_factor: 10.0
+  damping:
+    model: local
+    coefficient: 0.1
+  servo_gain: 0.3
+  stress_tolerance: 0.001
+  unbalanced_force_tolerance: 0.001
+  kinetic_energy_ratio_tolerance: 1.0e-05
+  consecutive_checks: 3
+  max_steps_per_stage: 5000000
+heating:
+  dT_K:
+  - 0.0
+  - 1.0
+  - 10.0
+  - 50.0
+  modes:
+  - fix
+release:
+  mu: 0.35
+  damping:
+    model: local
+    coefficient: 0.1
+  p_rel_change_tolerance: 1.0e-05
+  window_steps: 2000
+  unbalanced_force_tolerance: 0.0001
+  max_steps: 2000000
+numerics:
+  preset: null
+  timestep_factor: 0.2
+  density_scaling: 100000.0
+  strain_rate_multiplier: 1.0
+  skin_diameters: 0.1
+  check_interval_steps: 200
+  threads: null
+output:
+  directory: ''
+  snapshots: all
