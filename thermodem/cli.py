@@ -406,14 +406,17 @@ def _table_inputs(results: list[Path] | None, out: Path | None):
     return folders, report.load_rows(folders), out
 
 
+ResultsArg = Annotated[
+    list[Path] | None,
+    typer.Argument(
+        help="Results folders (default: every folder under results/).", show_default=False
+    ),
+]
+
+
 @app.command()
 def table(
-    results: Annotated[
-        list[Path] | None,
-        typer.Argument(
-            help="Results folders (default: every folder under results/).", show_default=False
-        ),
-    ] = None,
+    results: ResultsArg = None,
     out: Annotated[
         Path | None,
         typer.Option(
@@ -445,12 +448,7 @@ def table(
 
 @app.command()
 def plot(
-    results: Annotated[
-        list[Path] | None,
-        typer.Argument(
-            help="Results folders (default: every folder under results/).", show_default=False
-        ),
-    ] = None,
+    results: ResultsArg = None,
     out: Annotated[
         Path | None,
         typer.Option("--out", help="Where fig1.png / fig1.pdf go (default as for 'table')."),
@@ -479,7 +477,9 @@ def bench(
         Path | None,
         typer.Option("--export-lammps", help="Write the state as a LAMMPS data file + input here."),
     ] = None,
-    jit: Annotated[bool, typer.Option("--jit/--no-jit", help="Measure Numba JIT cold/warm.")] = True,
+    jit: Annotated[
+        bool, typer.Option("--jit/--no-jit", help="Measure Numba JIT cold/warm.")
+    ] = True,
 ) -> None:
     """Benchmark the engine on the standard dense state (5093 spheres at 1000 kPa, mu = 0.35,
     fixed cell): particle-steps/s on 1 and 2 threads, rebuilds, pairs, JIT time. Prints figures;

@@ -30,12 +30,9 @@ Every reader here validates what it reads (also files not written by thermodem) 
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
 import os
-import secrets
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -43,6 +40,7 @@ import h5py
 import numpy as np
 
 import thermodem
+from thermodem._atomic import atomic_write
 from thermodem.dem.state import ContactHistory, Material, State
 
 __all__ = [
@@ -71,31 +69,6 @@ class SnapshotError(ValueError):
 # --------------------------------------------------------------------------------------------------
 # atomic writes
 # --------------------------------------------------------------------------------------------------
-
-
-def _atomic_write(path: PathLike, write: Callable[[str], None]) -> None:
-    """Run ``write(tmp)`` on a fresh temporary file in the destination's directory, fsync it and
-    ``os.replace`` it onto ``path``: readers see the old file or the complete new one, never half."""
-    path = os.fspath(path)
-    directory = os.path.dirname(os.path.abspath(path))
-    tmp = os.path.join(
-        directory, f".{os.path.basename(path)}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
-    )
-    try:
-        write(tmp)
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
-    with contextlib.suppress(OSError):  # make the rename itself durable (POSIX)
-        dfd = os.open(directory, os.O_RDONLY)
-        try:
-            os.fsync(dfd)
-        finally:
-            os.close(dfd)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -309,7 +282,7 @@ def write_snapshot(
                 _scalar(cg, name, arr, units.get(name, _unit_for(name)))
 
     _validate_state_for_write(path, state)
-    _atomic_write(path, write)
+    atomic_write(path, write)
 
 
 def _validate_state_for_write(path: PathLike, state: State) -> None:
@@ -778,7 +751,7 @@ def write_lammps_data(path: PathLike, state: State) -> None:
         with open(tmp, "x", encoding="ascii") as fh:
             fh.write(text)
 
-    _atomic_write(path, write)
+    atomic_write(path, write)
 
 
 _TOPOLOGY_COUNTS = ("bonds", "angles", "dihedrals", "impropers", "ellipsoids", "lines", "triangles")
