@@ -341,5 +341,6 @@ def test_numerics_preset_fills_unset_fields_and_explicit_values_win():
     assert fast.density_scaling == PRESETS["fast"]["density_scaling"]
     assert fast.timestep_factor == PRESETS["fast"]["timestep_factor"]
     mine = NumericsCard.model_validate({"preset": "fast", "timestep_factor": 0.1})
-    assert mine.timestep_factor == 0.1 and mine.density_scaling == 1e6
+    assert mine.timestep_factor == 0.1
+    assert mine.density_scaling == PRESETS["fast"]["density_scaling"]
     assert NumericsCard.model_validate({"preset": "balanced"}) == NumericsCard(preset="balanced")

@@ -324,7 +324,7 @@ class ReleaseCard(_Card):
 # Named numerics blocks a card can pick (`numerics: {preset: fast}`); fields the card sets itself
 # win. Measured trade of each: README, "Speed against accuracy" (thermodem tradeoff).
 PRESETS: dict[str, dict[str, float]] = {
-    "fast": {"density_scaling": 1e6, "timestep_factor": 0.35},
+    "fast": {"density_scaling": 1e5, "timestep_factor": 0.35},
     "balanced": {"density_scaling": 1e5, "timestep_factor": 0.2},
     "paper": {"density_scaling": 1e4, "timestep_factor": 0.1},
 }

@@ -24,7 +24,8 @@ LADDER: list[tuple[str, dict[str, Any], float]] = [
     ("dt factor 0.5", {"density_scaling": 1e5, "timestep_factor": 0.5}, 1.0),
     ("rate x3", {"density_scaling": 1e5, "strain_rate_multiplier": 3.0}, 1.0),
     ("tolerances x10", {"density_scaling": 1e5}, 10.0),
-    ("s=1e6, dt 0.35, tol x10", {"density_scaling": 1e6, "timestep_factor": 0.35}, 10.0),
+    ("fast preset + tolerances x10", {"density_scaling": 1e5, "timestep_factor": 0.35}, 10.0),
+    ("s=1e6, dt 0.35 (unstable)", {"density_scaling": 1e6, "timestep_factor": 0.35}, 1.0),
 ]
 
 TOLERANCES = ("stress_tolerance", "unbalanced_force_tolerance", "kinetic_energy_ratio_tolerance")
@@ -85,9 +86,19 @@ def main(card_path: Path, sample_name: str | None, n_particles: int | None, p_T_
         raise ValueError(f"{card_path}: the trade-off needs a random sample")
     sample = next((s for s in randoms if s.name == sample_name), randoms[0])
     rows: list[dict] = []
+    from thermodem.dem.engine import EngineError
+
+    failed: list[dict] = []
     for label, num, tol in LADDER:
         c, s = variant(card, sample, num, tol, n_particles)
-        r = run_setting(c, s, p_T_kPa * 1e3, dT)
+        t0 = time.perf_counter()
+        try:
+            r = run_setting(c, s, p_T_kPa * 1e3, dT)
+        except EngineError as exc:  # a setting too aggressive to run is a result too
+            failed.append({"label": label, "numerics": num, "wall_s": time.perf_counter() - t0,
+                           "error": str(exc)})
+            log(f"{label:28s} stopped after {failed[-1]['wall_s']:.1f} s: {exc}")
+            continue
         r.update(label=label, numerics=num, tolerance_multiplier=tol)
         rows.append(r)
         log(f"{label:28s} {r['wall_s']:7.1f} s  e {r['e']:.4f}  Z {r['Z']:.3f}  "
@@ -99,13 +110,16 @@ def main(card_path: Path, sample_name: str | None, n_particles: int | None, p_T_
     out.mkdir(parents=True, exist_ok=True)
     (out / "tradeoff.json").write_text(json.dumps(
         {"card": str(card_path), "sample": sample.name, "n_particles": n_particles,
-         "p_T_kPa": p_T_kPa, "dT_K": dT, "rows": rows}, indent=2))
+         "p_T_kPa": p_T_kPa, "dT_K": dT, "rows": rows, "failed": failed}, indent=2))
     md = ["| setting | wall [s] | × faster | err e_T | err Z_T | err Fix Δp | err Release Δp |",
           "|---|---|---|---|---|---|---|"]
     for r in rows:
         md.append(f"| {r['label']} | {r['wall_s']:.1f} | {r['speedup_vs_reference']:.1f} | "
                   f"{100 * r['err_e']:.2f} % | {100 * r['err_Z']:.2f} % | "
                   f"{100 * r['err_dp_fix_kPa']:.2f} % | {100 * r['err_dp_release_kPa']:.2f} % |")
+    for f in failed:
+        md.append(f"| {f['label']} | stopped after {f['wall_s']:.1f} | — | unstable: the engine "
+                  "stopped, naming the remedy | | | |")
     (out / "tradeoff.md").write_text("\n".join(md) + "\n")
     _pareto(rows, out / "tradeoff.png")
     log("\n".join(md))
