@@ -502,6 +502,14 @@ def tradeoff(
     pT: Annotated[float, typer.Option("--pT", help="p_T of the comparison [kPa].")] = 100.0,
     dT: Annotated[float, typer.Option("--dT", help="Temperature increment [K].")] = 10.0,
     out: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("results/tradeoff"),
+    sizes: Annotated[
+        str | None,
+        typer.Option(
+            "--sizes",
+            help="Comma list of N (e.g. 500,1000,2000,5093): run the sample-size ladder "
+            "(the card's numerics at each N, against the largest) instead of the numerics ladder.",
+        ),
+    ] = None,
 ) -> None:
     """Measure the speed/accuracy trade: prepare and heat one random sample at a ladder of
     numerics (density scaling, time-step factor, strain rate, tolerances) and report wall time
@@ -509,7 +517,11 @@ def tradeoff(
     table (tradeoff.md) and a Pareto plot (tradeoff.png). Stresses in kPa, dT in K."""
     from thermodem import tradeoff as t
 
-    t.main(card, sample, n, pT, dT, out, log=typer.echo)
+    if sizes:
+        n_list = [int(v) for v in _floats(sizes, "--sizes")]
+        t.sizes_only(card, sample, n_list, pT, dT, out, log=typer.echo)
+    else:
+        t.main(card, sample, n, pT, dT, out, log=typer.echo)
 
 
 def main() -> None:  # pragma: no cover - console entry point alternative

@@ -40,7 +40,8 @@ def variant(card, sample, numerics: dict, tol_mult: float, n_particles: int | No
     c.samples = [s]
     c.numerics = c.numerics.model_copy(update={**numerics, "threads": 1})
     c.compression = c.compression.model_copy(
-        update={k: min(getattr(c.compression, k) * tol_mult, 0.1) for k in TOLERANCES})
+        update={k: min(getattr(c.compression, k) * tol_mult, 0.1) for k in TOLERANCES}
+    )
     return c, s
 
 
@@ -76,8 +77,35 @@ def errors(row: dict, ref: dict) -> dict:
     return out
 
 
-def main(card_path: Path, sample_name: str | None, n_particles: int | None, p_T_kPa: float,
-         dT: float, out: Path, log=print) -> list[dict]:
+def size_ladder(card, sample, sizes: list[int], p_T: float, dT: float, log=print) -> list[dict]:
+    """The card's own numerics at each N; errors against the largest N (finite size and
+    sample-to-sample scatter together: what a smaller sample costs in fidelity)."""
+    rows = []
+    for n in sorted(sizes):
+        c, s = variant(card, sample, {}, 1.0, n)
+        r = run_setting(c, s, p_T, dT)
+        r.update(label=f"N = {n}", n_particles=n)
+        rows.append(r)
+        log(
+            f"N = {n:<6d} {r['wall_s']:7.1f} s  e {r['e']:.4f}  Z {r['Z']:.3f}  "
+            f"dp fix {r['dp_fix_kPa']:.4f}  dp release {r['dp_release_kPa']:.4f} kPa"
+        )
+    ref = rows[-1]
+    for r in rows:
+        r.update(errors(r, ref))
+        r["speedup_vs_reference"] = ref["wall_s"] / r["wall_s"]
+    return rows
+
+
+def main(
+    card_path: Path,
+    sample_name: str | None,
+    n_particles: int | None,
+    p_T_kPa: float,
+    dT: float,
+    out: Path,
+    log=print,
+) -> list[dict]:
     from thermodem.card import load_card
 
     card = load_card(card_path)
@@ -95,31 +123,56 @@ def main(card_path: Path, sample_name: str | None, n_particles: int | None, p_T_
         try:
             r = run_setting(c, s, p_T_kPa * 1e3, dT)
         except EngineError as exc:  # a setting too aggressive to run is a result too
-            failed.append({"label": label, "numerics": num, "wall_s": time.perf_counter() - t0,
-                           "error": str(exc)})
+            failed.append(
+                {
+                    "label": label,
+                    "numerics": num,
+                    "wall_s": time.perf_counter() - t0,
+                    "error": str(exc),
+                }
+            )
             log(f"{label:28s} stopped after {failed[-1]['wall_s']:.1f} s: {exc}")
             continue
         r.update(label=label, numerics=num, tolerance_multiplier=tol)
         rows.append(r)
-        log(f"{label:28s} {r['wall_s']:7.1f} s  e {r['e']:.4f}  Z {r['Z']:.3f}  "
-            f"dp fix {r['dp_fix_kPa']:.4f}  dp release {r['dp_release_kPa']:.4f} kPa")
+        log(
+            f"{label:28s} {r['wall_s']:7.1f} s  e {r['e']:.4f}  Z {r['Z']:.3f}  "
+            f"dp fix {r['dp_fix_kPa']:.4f}  dp release {r['dp_release_kPa']:.4f} kPa"
+        )
     ref = rows[0]
     for r in rows:
         r.update(errors(r, ref))
         r["speedup_vs_reference"] = ref["wall_s"] / r["wall_s"]
     out.mkdir(parents=True, exist_ok=True)
-    (out / "tradeoff.json").write_text(json.dumps(
-        {"card": str(card_path), "sample": sample.name, "n_particles": n_particles,
-         "p_T_kPa": p_T_kPa, "dT_K": dT, "rows": rows, "failed": failed}, indent=2))
-    md = ["| setting | wall [s] | × faster | err e_T | err Z_T | err Fix Δp | err Release Δp |",
-          "|---|---|---|---|---|---|---|"]
+    (out / "tradeoff.json").write_text(
+        json.dumps(
+            {
+                "card": str(card_path),
+                "sample": sample.name,
+                "n_particles": n_particles,
+                "p_T_kPa": p_T_kPa,
+                "dT_K": dT,
+                "rows": rows,
+                "failed": failed,
+            },
+            indent=2,
+        )
+    )
+    md = [
+        "| setting | wall [s] | × faster | err e_T | err Z_T | err Fix Δp | err Release Δp |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
-        md.append(f"| {r['label']} | {r['wall_s']:.1f} | {r['speedup_vs_reference']:.1f} | "
-                  f"{100 * r['err_e']:.2f} % | {100 * r['err_Z']:.2f} % | "
-                  f"{100 * r['err_dp_fix_kPa']:.2f} % | {100 * r['err_dp_release_kPa']:.2f} % |")
+        md.append(
+            f"| {r['label']} | {r['wall_s']:.1f} | {r['speedup_vs_reference']:.1f} | "
+            f"{100 * r['err_e']:.2f} % | {100 * r['err_Z']:.2f} % | "
+            f"{100 * r['err_dp_fix_kPa']:.2f} % | {100 * r['err_dp_release_kPa']:.2f} % |"
+        )
     for f in failed:
-        md.append(f"| {f['label']} | stopped after {f['wall_s']:.1f} | — | unstable: the engine "
-                  "stopped, naming the remedy | | | |")
+        md.append(
+            f"| {f['label']} | stopped after {f['wall_s']:.1f} | — | unstable: the engine "
+            "stopped, naming the remedy | | | |"
+        )
     (out / "tradeoff.md").write_text("\n".join(md) + "\n")
     _pareto(rows, out / "tradeoff.png")
     log("\n".join(md))
@@ -136,8 +189,13 @@ def _pareto(rows: list[dict], path: Path) -> None:
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     for r in rows[1:]:
         ax.scatter(r["wall_s"], 100 * max(r["err_max"], 1e-4))
-        ax.annotate(r["label"], (r["wall_s"], 100 * max(r["err_max"], 1e-4)), fontsize=7,
-                    xytext=(4, 2), textcoords="offset points")
+        ax.annotate(
+            r["label"],
+            (r["wall_s"], 100 * max(r["err_max"], 1e-4)),
+            fontsize=7,
+            xytext=(4, 2),
+            textcoords="offset points",
+        )
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("wall time [s] (one core)")
@@ -146,3 +204,41 @@ def _pareto(rows: list[dict], path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)
+
+
+def sizes_only(
+    card_path: Path,
+    sample_name: str | None,
+    sizes: list[int],
+    p_T_kPa: float,
+    dT: float,
+    out: Path,
+    log=print,
+) -> list[dict]:
+    """Only the sample-size ladder, written to ``out/tradeoff_sizes.md`` and ``.json``."""
+    from thermodem.card import load_card
+
+    card = load_card(card_path)
+    randoms = [s for s in card.samples if s.packing.kind == "random"]
+    sample = next((s for s in randoms if s.name == sample_name), randoms[0])
+    rows = size_ladder(card, sample, sizes, p_T_kPa * 1e3, dT, log)
+    md = [
+        (
+            f"Sample size ({card_path}, sample {sample.name}, p_T {p_T_kPa:g} kPa, dT {dT:g} K; "
+            f"errors against N = {rows[-1]['n_particles']}):"
+        ),
+        "",
+        "| N | wall [s] | × faster | diff e_T | diff Z_T | diff Fix Δp | diff Release Δp |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        md.append(
+            f"| {r['n_particles']} | {r['wall_s']:.1f} | {r['speedup_vs_reference']:.1f} | "
+            f"{100 * r['err_e']:.2f} % | {100 * r['err_Z']:.2f} % | "
+            f"{100 * r['err_dp_fix_kPa']:.2f} % | {100 * r['err_dp_release_kPa']:.2f} % |"
+        )
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "tradeoff_sizes.md").write_text("\n".join(md) + "\n")
+    (out / "tradeoff_sizes.json").write_text(json.dumps({"rows": rows}, indent=2))
+    log("\n".join(md))
+    return rows
