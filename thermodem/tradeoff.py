@@ -77,6 +77,26 @@ def errors(row: dict, ref: dict) -> dict:
     return out
 
 
+def load_sample(card_path: Path, sample_name: str | None):
+    """(card, the named random sample, or the card's first random one)."""
+    from thermodem.card import load_card
+
+    card = load_card(card_path)
+    randoms = [s for s in card.samples if s.packing.kind == "random"]
+    if not randoms:
+        raise ValueError(f"{card_path}: the trade-off needs a random sample")
+    return card, next((s for s in randoms if s.name == sample_name), randoms[0])
+
+
+def table_row(first: str, r: dict) -> str:
+    """One markdown row: wall time, speed-up and the four relative errors of a result."""
+    return (
+        f"| {first} | {r['wall_s']:.1f} | {r['speedup_vs_reference']:.1f} | "
+        f"{100 * r['err_e']:.2f} % | {100 * r['err_Z']:.2f} % | "
+        f"{100 * r['err_dp_fix_kPa']:.2f} % | {100 * r['err_dp_release_kPa']:.2f} % |"
+    )
+
+
 def size_ladder(card, sample, sizes: list[int], p_T: float, dT: float, log=print) -> list[dict]:
     """The card's own numerics at each N; errors against the largest N (finite size and
     sample-to-sample scatter together: what a smaller sample costs in fidelity)."""
@@ -106,13 +126,7 @@ def main(
     out: Path,
     log=print,
 ) -> list[dict]:
-    from thermodem.card import load_card
-
-    card = load_card(card_path)
-    randoms = [s for s in card.samples if s.packing.kind == "random"]
-    if not randoms:
-        raise ValueError(f"{card_path}: the trade-off needs a random sample")
-    sample = next((s for s in randoms if s.name == sample_name), randoms[0])
+    card, sample = load_sample(card_path, sample_name)
     rows: list[dict] = []
     from thermodem.dem.engine import EngineError
 
@@ -162,12 +176,7 @@ def main(
         "| setting | wall [s] | × faster | err e_T | err Z_T | err Fix Δp | err Release Δp |",
         "|---|---|---|---|---|---|---|",
     ]
-    for r in rows:
-        md.append(
-            f"| {r['label']} | {r['wall_s']:.1f} | {r['speedup_vs_reference']:.1f} | "
-            f"{100 * r['err_e']:.2f} % | {100 * r['err_Z']:.2f} % | "
-            f"{100 * r['err_dp_fix_kPa']:.2f} % | {100 * r['err_dp_release_kPa']:.2f} % |"
-        )
+    md += [table_row(r["label"], r) for r in rows]
     for f in failed:
         md.append(
             f"| {f['label']} | stopped after {f['wall_s']:.1f} | — | unstable: the engine "
@@ -216,11 +225,7 @@ def sizes_only(
     log=print,
 ) -> list[dict]:
     """Only the sample-size ladder, written to ``out/tradeoff_sizes.md`` and ``.json``."""
-    from thermodem.card import load_card
-
-    card = load_card(card_path)
-    randoms = [s for s in card.samples if s.packing.kind == "random"]
-    sample = next((s for s in randoms if s.name == sample_name), randoms[0])
+    card, sample = load_sample(card_path, sample_name)
     rows = size_ladder(card, sample, sizes, p_T_kPa * 1e3, dT, log)
     md = [
         (
@@ -231,12 +236,7 @@ def sizes_only(
         "| N | wall [s] | × faster | diff e_T | diff Z_T | diff Fix Δp | diff Release Δp |",
         "|---|---|---|---|---|---|---|",
     ]
-    for r in rows:
-        md.append(
-            f"| {r['n_particles']} | {r['wall_s']:.1f} | {r['speedup_vs_reference']:.1f} | "
-            f"{100 * r['err_e']:.2f} % | {100 * r['err_Z']:.2f} % | "
-            f"{100 * r['err_dp_fix_kPa']:.2f} % | {100 * r['err_dp_release_kPa']:.2f} % |"
-        )
+    md += [table_row(str(r["n_particles"]), r) for r in rows]
     out.mkdir(parents=True, exist_ok=True)
     (out / "tradeoff_sizes.md").write_text("\n".join(md) + "\n")
     (out / "tradeoff_sizes.json").write_text(json.dumps({"rows": rows}, indent=2))
