@@ -71,8 +71,10 @@ def standard_state(path: Path = STANDARD, log=print):
     res = None
     for _, res in compress_chain(card.samples[0], card):
         pass
-    log(f"  prepared in {time.perf_counter() - t0:.0f} s: p = {res.observables['p_kPa']:.1f} kPa, "
-        f"e = {res.observables['e']:.4f}, Z = {res.observables['Z']:.3f}")
+    log(
+        f"  prepared in {time.perf_counter() - t0:.0f} s: p = {res.observables['p_kPa']:.1f} kPa, "
+        f"e = {res.observables['e']:.4f}, Z = {res.observables['Z']:.3f}"
+    )
     path.parent.mkdir(parents=True, exist_ok=True)
     write_snapshot(path, res.state, res.history, res.observables, card.model_dump(mode="json"))
     return res.state, res.history
@@ -112,9 +114,17 @@ def jit_times() -> dict:
     out = {}
     cold_dir = tempfile.mkdtemp(prefix="thermodem-jit-")
     try:
-        for label, env in (("cold", {"NUMBA_CACHE_DIR": cold_dir}), ("warm", {"NUMBA_CACHE_DIR": cold_dir})):
-            res = subprocess.run([sys.executable, "-c", _JIT_PROBE], capture_output=True, text=True,
-                                 env={**os.environ, **env}, check=True)
+        for label, env in (
+            ("cold", {"NUMBA_CACHE_DIR": cold_dir}),
+            ("warm", {"NUMBA_CACHE_DIR": cold_dir}),
+        ):
+            res = subprocess.run(
+                [sys.executable, "-c", _JIT_PROBE],
+                capture_output=True,
+                text=True,
+                env={**os.environ, **env},
+                check=True,
+            )
             out[label] = float(res.stdout.strip().splitlines()[-1])
     finally:
         shutil.rmtree(cold_dir, ignore_errors=True)
@@ -149,8 +159,11 @@ def export_lammps(state, directory: Path, dt: float, steps: int, skin: float) ->
     write_lammps_data(data, state)
     mat = state.material
     script = directory / "in.bench"
-    script.write_text(LAMMPS_INPUT.format(data=data.name, E=2 * mat.G * (1 + mat.nu), nu=mat.nu,
-                                          skin=skin, dt=dt, steps=steps))
+    script.write_text(
+        LAMMPS_INPUT.format(
+            data=data.name, E=2 * mat.G * (1 + mat.nu), nu=mat.nu, skin=skin, dt=dt, steps=steps
+        )
+    )
     return script
 
 
@@ -173,8 +186,14 @@ def run_lammps(script: Path, ranks: int) -> float | None:
     return None
 
 
-def main(steps: int = 10000, threads: list[int] | None = None, lammps: bool = False,
-         lammps_dir: Path | None = None, jit: bool = True, log=print) -> dict:
+def main(
+    steps: int = 10000,
+    threads: list[int] | None = None,
+    lammps: bool = False,
+    lammps_dir: Path | None = None,
+    jit: bool = True,
+    log=print,
+) -> dict:
     import numba
 
     state, history = standard_state(log=log)
@@ -183,17 +202,23 @@ def main(steps: int = 10000, threads: list[int] | None = None, lammps: bool = Fa
     for t in threads:
         r = time_engine(state, history, t, steps)
         out["runs"].append(r)
-        log(f"thermodem {t} thread(s): {r['particle_steps_per_s'] / 1e6:.2f} M particle-steps/s, "
+        log(
+            f"thermodem {t} thread(s): {r['particle_steps_per_s'] / 1e6:.2f} M particle-steps/s, "
             f"{r['steps_per_s']:.0f} steps/s, rebuilds {r['rebuilds']}, pairs {r['pairs']}, "
             f"contacts {r['contacts']} (median of {len(r['walls_s'])}: "
-            f"{', '.join(f'{w:.2f}' for w in r['walls_s'])} s)")
+            f"{', '.join(f'{w:.2f}' for w in r['walls_s'])} s)"
+        )
     if len(out["runs"]) > 1:
-        log(f"  2-thread / 1-thread speed-up: "
-            f"{out['runs'][1]['steps_per_s'] / out['runs'][0]['steps_per_s']:.2f}x")
+        log(
+            f"  2-thread / 1-thread speed-up: "
+            f"{out['runs'][1]['steps_per_s'] / out['runs'][0]['steps_per_s']:.2f}x"
+        )
     if jit:
         out["jit"] = jit_times()
-        log(f"JIT (import + compile + first call): cold {out['jit']['cold']:.1f} s, "
-            f"warm {out['jit']['warm']:.1f} s")
+        log(
+            f"JIT (import + compile + first call): cold {out['jit']['cold']:.1f} s, "
+            f"warm {out['jit']['warm']:.1f} s"
+        )
     if lammps or lammps_dir:
         d = lammps_dir or Path("results") / "bench" / "lammps"
         skin = 0.1 * 2 * float(np.mean(state.radius0))
@@ -206,6 +231,8 @@ def main(steps: int = 10000, threads: list[int] | None = None, lammps: bool = Fa
                     log(f"LAMMPS {ranks} rank(s): not available")
                     continue
                 out[f"lammps_{ranks}"] = loop
-                log(f"LAMMPS {ranks} rank(s): {state.n * steps / loop / 1e6:.2f} M particle-steps/s "
-                    f"({loop:.2f} s)")
+                log(
+                    f"LAMMPS {ranks} rank(s): {state.n * steps / loop / 1e6:.2f} M particle-steps/s "
+                    f"({loop:.2f} s)"
+                )
     return out

@@ -347,20 +347,9 @@ def _find_sample(card: ExperimentCard, name: str) -> SampleCard:
 
 
 def _engine_for(state: Any, history: Any, mu: float, card: ExperimentCard, damping: Any = None):
-    import numpy as np
+    from thermodem.protocol.compress import engine_for
 
-    from thermodem.dem.engine import Engine
-
-    radius = float(np.mean(state.radius0))
-    return Engine(
-        state,
-        history,
-        mu=mu,
-        damping=damping,
-        skin=card.numerics.skin_diameters * 2 * radius,
-        dt_factor=card.numerics.timestep_factor,
-        threads=card.numerics.threads,
-    )
+    return engine_for(state, history, mu, card, damping)
 
 
 def _reference_pressure(state: Any, history: Any, card: ExperimentCard, mu: float) -> float:

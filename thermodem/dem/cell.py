@@ -17,15 +17,6 @@ def minimum_image(d: float, length: float) -> float:
 
 
 @njit(cache=True, inline="always")
-def wrap(x: float, length: float) -> float:
-    """Coordinate wrapped into [0, length)."""
-    y = x - length * np.floor(x / length)
-    if y >= length:  # floor rounding at the upper edge
-        y -= length
-    return y
-
-
-@njit(cache=True, inline="always")
 def shift_into(x: float, length: float) -> float:
     """Wrap a coordinate that left [0, length) by less than one cell length (one step's drift)."""
     if x >= length:
@@ -45,9 +36,3 @@ def chunks(n: int) -> int:
 @njit(cache=True, inline="always")
 def chunk_bounds(c: int, nchunk: int, n: int):
     return c * n // nchunk, (c + 1) * n // nchunk
-
-
-def affine_scale(x: np.ndarray, box: np.ndarray, factor: np.ndarray) -> None:
-    """Scale the cell and every position by `factor` per axis, in place (a homogeneous strain)."""
-    x *= factor
-    box *= factor

@@ -179,10 +179,3 @@ def pair_range(
         pf[k, 0] = f0
         pf[k, 1] = f1
         pf[k, 2] = f2
-
-
-def hertz_force(delta: np.ndarray, r_i: np.ndarray, r_j: np.ndarray, E_star: float) -> np.ndarray:
-    """Hertz normal force for overlaps ``delta`` (numpy, for checks and the Fix shortcut)."""
-    rs = r_i * r_j / (r_i + r_j)
-    d = np.maximum(delta, 0.0)
-    return (4.0 / 3.0) * E_star * np.sqrt(rs * d) * d

@@ -9,7 +9,6 @@ configuration with no time integration at all (the Fix case).
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 
 import numba
@@ -84,7 +83,6 @@ class Engine:
         n = state.n
         self.F = np.zeros((n, 3))
         self.T = np.zeros((n, 3))
-        self.kp = np.zeros(n)
         self.rebuilds = 0
         self.omega0 = 0.0  # natural frequency of the mean contact, for viscous damping
         self.steps = 0
@@ -190,57 +188,27 @@ class Engine:
         return self.dt
 
     # ----------------------------------------------------------------- dynamics
+    def _forces(self, dt: float, damp_n: float, damp_t: float, kick: bool) -> None:
+        """Pair forces at the current configuration, gathered per particle; with ``kick`` the
+        second half kick of a step of length ``dt`` follows."""
+        s = self.state
+        d = self.damping
+        pair_forces(
+            s.x, s.v, s.omega, s.radius, s.box, self.edot, self.pi, self.pj, self.ft, self.pf,
+            self.pt, self.pkn, self.E_star, self.G_star, self._mu_kernel, dt, damp_n, damp_t,
+            self.mass,
+        )  # fmt: skip
+        gather_kick(
+            s.v, s.omega, self.F, self.T, self.gptr, self.gidx, self.gsgn, self.pf, self.pt,
+            s.radius, self.inv_m, self.inv_I, self.mass, self.inertia, dt,
+            DAMPING_MODELS[d.model], d.coefficient, self.omega0, self.frictional, kick,
+        )  # fmt: skip
+
     def evaluate(self) -> None:
         """Forces at the current configuration, no integration (tangential history is only
         rotated into the current tangent plane)."""
         self._threads()
-        s = self.state
-        d = self.damping
-        pair_forces(
-            s.x,
-            s.v,
-            s.omega,
-            s.radius,
-            s.box,
-            self.edot,
-            self.pi,
-            self.pj,
-            self.ft,
-            self.pf,
-            self.pt,
-            self.pkn,
-            self.E_star,
-            self.G_star,
-            self._mu_kernel,
-            0.0,
-            0.0,
-            0.0,
-            self.mass,
-        )
-        gather_kick(
-            s.v,
-            s.omega,
-            self.F,
-            self.T,
-            self.kp,
-            self.gptr,
-            self.gidx,
-            self.gsgn,
-            self.pf,
-            self.pt,
-            self.pkn,
-            s.radius,
-            self.inv_m,
-            self.inv_I,
-            self.mass,
-            self.inertia,
-            0.0,
-            DAMPING_MODELS[d.model],
-            d.coefficient,
-            self.omega0,
-            self.frictional,
-            False,
-        )
+        self._forces(0.0, 0.0, 0.0, False)
 
     def run(self, nsteps: int) -> None:
         """Advance ``nsteps`` velocity-Verlet steps at the current dt and strain rate."""
@@ -257,7 +225,6 @@ class Engine:
                 s.omega,
                 self.F,
                 self.T,
-                self.kp,
                 s.radius,
                 s.box,
                 self.edot,
@@ -294,51 +261,7 @@ class Engine:
             s.time += done * self.dt
             if rebuild:  # the step has drifted; its forces need the new list
                 self._build()
-                pair_forces(
-                    s.x,
-                    s.v,
-                    s.omega,
-                    s.radius,
-                    s.box,
-                    self.edot,
-                    self.pi,
-                    self.pj,
-                    self.ft,
-                    self.pf,
-                    self.pt,
-                    self.pkn,
-                    self.E_star,
-                    self.G_star,
-                    self._mu_kernel,
-                    self.dt,
-                    d.contact_normal,
-                    d.contact_tangential,
-                    self.mass,
-                )
-                gather_kick(
-                    s.v,
-                    s.omega,
-                    self.F,
-                    self.T,
-                    self.kp,
-                    self.gptr,
-                    self.gidx,
-                    self.gsgn,
-                    self.pf,
-                    self.pt,
-                    self.pkn,
-                    s.radius,
-                    self.inv_m,
-                    self.inv_I,
-                    self.mass,
-                    self.inertia,
-                    self.dt,
-                    model,
-                    d.coefficient,
-                    self.omega0,
-                    self.frictional,
-                    True,
-                )
+                self._forces(self.dt, d.contact_normal, d.contact_tangential, True)
         self._check_sane()
 
     def _check_sane(self) -> None:
@@ -446,10 +369,3 @@ def _history_csr(h: ContactHistory, n: int):
     np.add.at(ptr, lo + 1, 1)
     ptr = np.cumsum(ptr)
     return ptr, hi, ft
-
-
-def timed(fn, *args, **kwargs):
-    """(result, seconds) of a call, for progress and provenance."""
-    t0 = time.perf_counter()
-    out = fn(*args, **kwargs)
-    return out, time.perf_counter() - t0

@@ -40,7 +40,7 @@ def _damped(f, v, model, c, scale):
 
 @njit(cache=True, parallel=True)
 def kick_drift(
-    x, v, omega, F, T, kp, box, edot, inv_m, inv_I, mass, inertia, r, dt, model, c, w0, rotate
+    x, v, omega, F, T, box, edot, inv_m, inv_I, mass, inertia, r, dt, model, c, w0, rotate
 ):
     """First half kick with the stored forces, then the drift (affine + fluctuation)."""
     h = 0.5 * dt
@@ -63,13 +63,11 @@ def gather_kick(
     omega,
     F,
     T,
-    kp,
     gptr,
     gidx,
     gsgn,
     pf,
     pt,
-    pkn,
     r,
     inv_m,
     inv_I,
@@ -92,14 +90,12 @@ def gather_kick(
         t0 = 0.0
         t1 = 0.0
         t2 = 0.0
-        ks = 0.0
         for e in range(gptr[p], gptr[p + 1]):
             k = gidx[e]
             sg = gsgn[e]  # +1: p is the pair's i, -1: its j (no branch in the hot loop)
             f0 += sg * pf[k, 0]
             f1 += sg * pf[k, 1]
             f2 += sg * pf[k, 2]
-            ks += pkn[k]
             if rotate:
                 t0 += pt[k, 0]
                 t1 += pt[k, 1]
@@ -107,7 +103,6 @@ def gather_kick(
         F[p, 0] = f0
         F[p, 1] = f1
         F[p, 2] = f2
-        kp[p] = ks
         if rotate:
             T[p, 0] = r[p] * t0
             T[p, 1] = r[p] * t1
@@ -130,7 +125,6 @@ def run_steps(
     omega,
     F,
     T,
-    kp,
     r,
     box,
     edot,
@@ -163,7 +157,7 @@ def run_steps(
 ):
     """Advance up to ``nsteps`` steps. Returns the number of steps completed; it stops early,
     after a drift and *before* that step's forces, when a pair outside the neighbour list could
-    have closed (the caller rebuilds the list and calls ``finish_step``)."""
+    have closed (the caller, ``Engine.run``, rebuilds the list and computes that step's forces)."""
     rotate = mu >= 0.0
     for s in range(nsteps):
         kick_drift(
@@ -172,7 +166,6 @@ def run_steps(
             omega,
             F,
             T,
-            kp,
             box,
             edot,
             inv_m,
@@ -220,13 +213,11 @@ def run_steps(
             omega,
             F,
             T,
-            kp,
             gptr,
             gidx,
             gsgn,
             pf,
             pt,
-            pkn,
             r,
             inv_m,
             inv_I,

@@ -174,12 +174,3 @@ def max_displacement_sq(x, x_ref, box, box_ref):
             d2 += d * d
         m = max(m, d2)
     return m
-
-
-def needs_rebuild(
-    max_disp: float, radius_growth: float, strain: float, cutoff: float, skin: float
-) -> bool:
-    """Whether a pair outside the list could have come into contact: two particles moving at
-    ``max_disp`` each, radii grown by ``radius_growth`` each, and the cell strained by ``strain``
-    (which shortens a pair at the cutoff distance by |strain|*cutoff)."""
-    return 2.0 * max_disp + 2.0 * radius_growth + abs(strain) * cutoff >= skin

@@ -29,6 +29,26 @@ if TYPE_CHECKING:
 QUASI_STATIC_I = 1e-3  # inertial numbers below this are the quasi-static regime (GDR MiDi)
 
 
+def engine_for(
+    state: State,
+    history: ContactHistory | None,
+    mu: float,
+    card: ExperimentCard,
+    damping: Damping | None = None,
+) -> Engine:
+    """An engine for ``state`` with the card's numerics (skin, time-step factor, threads)."""
+    num = card.numerics
+    return Engine(
+        state,
+        history,
+        mu=mu,
+        damping=damping,
+        skin=num.skin_diameters * 2 * float(np.mean(state.radius0)),
+        dt_factor=num.timestep_factor,
+        threads=num.threads,
+    )
+
+
 def damping_of(card_damping) -> Damping:
     return Damping(model=card_damping.model, coefficient=card_damping.coefficient)
 
@@ -65,7 +85,7 @@ def lattice_stage(sample: SampleCard, card: ExperimentCard, p_T: float) -> Stage
     pk = sample.packing
     st = packing.lattice_state_for_pressure(pk.kind, pk.cells, pk.radius_mm * 1e-3, p_T, mat)
     st.density_scale = card.numerics.density_scaling
-    eng = Engine(st, mu=0.0, skin=card.numerics.skin_diameters * 2 * pk.radius_mm * 1e-3)
+    eng = engine_for(st, None, 0.0, card)
     obs = observables(eng.measure())
     obs.update(
         stage_target_kPa=p_T / 1e3,
@@ -108,7 +128,6 @@ def compress_to(
     max_strain_rate: float,
     stage: str,
     progress: Progress | None = None,
-    engine: Engine | None = None,
     tolerance_factor: float = 1.0,
 ) -> tuple[StageResult, Engine]:
     """Servo the cell to the isotropic stress ``p_target`` [Pa] and hold it until equilibrium:
@@ -117,18 +136,7 @@ def compress_to(
     comp = card.compression
     num = card.numerics
     t0 = time.perf_counter()
-    if engine is None:
-        radius = float(np.mean(state.radius0))
-        engine = Engine(
-            state,
-            history,
-            mu=mu,
-            damping=damping_of(comp.damping),
-            skin=num.skin_diameters * 2 * radius,
-            dt_factor=num.timestep_factor,
-            threads=num.threads,
-        )
-    eng = engine
+    eng = engine_for(state, history, mu, card, damping_of(comp.damping))
     cap = max_strain_rate * num.strain_rate_multiplier
     radius = float(np.mean(state.radius0))
     d_est = expected_overlap(p_target, radius, state.material.M)
@@ -137,7 +145,9 @@ def compress_to(
     steps0 = eng.steps
     best = None
     last = None
-    i_max = 0.0  # largest inertial number I = eps_dot d sqrt(rho s / p) once the packing carries load
+    i_max = (
+        0.0  # largest inertial number I = eps_dot d sqrt(rho s / p) once the packing carries load
+    )
     rho_s = state.material.density * state.density_scale
     diameter = 2.0 * radius
     while True:

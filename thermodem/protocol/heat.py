@@ -16,7 +16,7 @@ import numpy as np
 from thermodem.dem.engine import Engine, EngineError
 from thermodem.dem.state import ContactHistory, State
 from thermodem.protocol.api import Progress, StageResult
-from thermodem.protocol.compress import damping_of, observables
+from thermodem.protocol.compress import damping_of, engine_for, observables
 
 if TYPE_CHECKING:
     from thermodem.card import ExperimentCard
@@ -45,20 +45,10 @@ def heat(
         raise ValueError(f"mode {mode!r}: one of 'fix', 'release'")
     t0 = time.perf_counter()
     st = state.copy()
-    num = card.numerics
     alpha = card.material.alpha_per_K
     if abs(alpha * dT) >= 1:
         raise EngineError(f"|alpha*dT| = {abs(alpha * dT):.3g} >= 1: the radii would vanish")
-    radius = float(np.mean(st.radius0))
-    eng = Engine(
-        st,
-        history,
-        mu=mu_compression,
-        damping=damping_of(card.release.damping),
-        skin=num.skin_diameters * 2 * radius,
-        dt_factor=num.timestep_factor,
-        threads=num.threads,
-    )
+    eng = engine_for(st, history, mu_compression, card, damping_of(card.release.damping))
     before = _pairs(eng)
     eng.set_radii(st.radius0 * (1.0 + alpha * dT))  # eq. (7), from the reference radius
     m = eng.measure()
