@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from thermodem import packing
-from thermodem.dem.contact import pair_forces
 from thermodem.dem.engine import Damping, Engine, EngineError
 from thermodem.dem.state import Material, State
 
@@ -79,27 +78,7 @@ def test_sliding_contact_coulomb_cap_and_stick():
     kt = 8 * MAT.G_star * math.sqrt(R / 2 * delta)
     fn = eq5(delta)
     for n in range(1, 4001):
-        pair_forces(
-            st.x,
-            st.v,
-            st.omega,
-            st.radius,
-            st.box,
-            eng.edot,
-            eng.pi,
-            eng.pj,
-            eng.ft,
-            eng.pf,
-            eng.pt,
-            eng.pkn,
-            eng.E_star,
-            eng.G_star,
-            mu,
-            dt,
-            0.0,
-            0.0,
-            eng.mass,
-        )
+        eng._forces(dt, 0.0, 0.0, False)  # forces at fixed positions, history by dt
         k = int(np.flatnonzero(np.any(eng.pf != 0, axis=1))[0])
         ft = eng.ft[k, 1]  # friction on i, dragged along +y by j
         stick = kt * 1e-3 * dt * n

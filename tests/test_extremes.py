@@ -32,6 +32,7 @@ from typer.testing import CliRunner
 from thermodem import packing, theory
 from thermodem.card import ExperimentCard
 from thermodem.cli import app
+from thermodem.dem.cell import minimum_image_array
 from thermodem.dem.engine import HERTZ_OVERLAP_WARN, Engine, EngineError
 from thermodem.dem.state import ContactHistory, Material
 from thermodem.protocol.compress import compress_to, initial_state
@@ -171,7 +172,7 @@ def repulsive_only(state) -> None:
     eng = Engine(state.copy(), mu=0.0, threads=1)
     s = eng.state
     lvec = s.x[eng.pj] - s.x[eng.pi]
-    lvec -= s.box * np.floor(lvec / s.box + 0.5)
+    lvec = minimum_image_array(lvec, s.box)
     assert np.all(np.sum(eng.pf * lvec, axis=1) <= 0.0)
 
 
@@ -225,6 +226,9 @@ def test_dem_fix_matrix(kind, G, p_T_kPa):
         # float64 tolerance of p after heating (see growth_rounding) and of the virial sums
         tol = 1.5 * growth_rounding(R * (1 + u)) / (delta + 2 * R * u)
         tol += 2 * m0["n_contacts"] * ULP1 + 1e-13
+        # delta here comes from numpy; the kernel forms |d|^2 with fused multiply-adds, so its
+        # centre distance (and delta) may differ by up to 2 ulp(2R), amplified by x / (1 + x)
+        tol += 1.5 * x / (1 + x) * 2 * math.ulp(2 * R) / delta
         # the DEM's own Hertz algebra holds in every closed cell, inside the Hertz range or not
         own = p_T * math.sqrt(1 + u) * (1 + x) ** 1.5
         assert abs(p / own - 1) <= tol, where
@@ -263,7 +267,7 @@ def test_dem_fix_matrix(kind, G, p_T_kPa):
 def test_dem_release_on_a_lattice_equals_fix(kind, G, p_T_kPa, dT):
     """A perfect lattice stays in equilibrium after heating: Release (mu = 0.35, frictional
     kernel, time integration) must end where Fix is, with nothing moved."""
-    st, m0, _ = lattice_at(kind, G, p_T_kPa)
+    st, m0, delta = lattice_at(kind, G, p_T_kPa)
     card = card_for(G)
     st = st.copy()
     st.density_scale = card.numerics.density_scaling
@@ -273,8 +277,10 @@ def test_dem_release_on_a_lattice_equals_fix(kind, G, p_T_kPa, dT):
     assert card.release.mu > 0 and o["steps"] > 0
     assert all_finite({k: v for k, v in o.items() if k not in ("warnings", "criterion")})
     assert all_finite([rel.state.x, rel.state.v, rel.state.omega])
-    # forces cancel on every particle to rounding: ~1e-16 F; Release changes p by <= 1e-12
-    assert o["p_kPa"] == pytest.approx(fix.observables["p_kPa"], rel=1e-12)
+    # forces cancel on every particle to rounding (~1e-16 F); what is left may move a particle by
+    # an ulp of its position, which changes p by 1.5 ulp(x)/delta: allow four of them
+    tol = max(1e-12, 1.5 * 4 * math.ulp(float(st.box.max())) / delta)
+    assert o["p_kPa"] == pytest.approx(fix.observables["p_kPa"], rel=tol)
     assert o["max_displacement_m"] < 1e-15
     assert o["n_contacts"] == fix.observables["n_contacts"]
 

@@ -62,7 +62,10 @@ def standard_state(path: Path = STANDARD, log=print):
 
     if path.exists():
         st, hist, _, _ = read_snapshot(path)
-        return st, hist
+        from thermodem.packing import spatial_order
+
+        order = spatial_order(st.x, st.box, 2.0 * float(st.radius.max()))  # as random_packing
+        return st.reordered(order), hist.reordered(order)
     from thermodem.protocol.compress import compress_chain
 
     card = standard_card()

@@ -1,4 +1,4 @@
-"""Simplified Hertz–Mindlin contact with Coulomb friction, one pair at a time.
+"""Simplified Hertz–Mindlin contact with Coulomb friction, accumulated per particle in one pass.
 
 For like material E* = G/(1-nu) = M (eq. 12) and R* = Ri Rj/(Ri+Rj):
   F_n = 4/3 E* sqrt(R*) delta^{3/2}     (eq. 5 for equal spheres: 2*sqrt(2)/3 M R^{1/2} delta^{3/2})
@@ -7,9 +7,17 @@ The tangential *force* is stored and incremented (dF_t = k_t v_t dt), rotated in
 tangent plane every step, and capped at mu F_n: a change of overlap (heating!) changes k_t but
 never rescales the stored force.
 
-Per pair k (i < j) the kernel writes the force on i from j, ``pf[k]``, and n x F_t, ``pt[k]``
-(the torque on either particle is its lever arm times it). Pairs are independent, so the
-``prange`` over pairs is race free and gives the same bits on any thread count.
+Deterministic parallelism without a per-pair force array: the pairs (CSR by i) are cut into a
+fixed number of *blocks* of consecutive rows (`neighbors.block_layout`; the number depends on the
+list, never on the thread count). A block owns its rows' particles and adds their forces in place;
+a force on a particle owned by a later block goes to that block's private slot, and the slots are
+added after the pass in block order (`integrate.reduce_kick`). Every particle's sum thus has one
+fixed order, so 1 and N threads give the same bits. With particles in spatial (Morton) order
+(`cell.spatial_order`) most pairs stay inside a block.
+
+Floating point: ``fastmath`` is limited to contraction (FMA), reciprocal and signed-zero
+freedoms: results are bitwise reproducible on one machine and any thread count; CPUs with and
+without FMA can differ in the last bits.
 """
 
 from __future__ import annotations
@@ -17,69 +25,44 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from thermodem.dem.cell import chunk_bounds, chunks, minimum_image
+from thermodem.dem.cell import minimum_image
+
+FASTMATH = {"contract", "arcp", "nsz"}
+SMALL_TURN = 1e-6  # below this (n . F_t)^2/|F_t|^2 the magnitude restore uses its series
 
 
 @njit(cache=True, parallel=True)
 def pair_forces(
-    x, v, omega, r, box, edot, pi, pj, ft, pf, pt, pkn, E_star, G_star, mu, dt, damp_n, damp_t, mass
-):
-    """Forces of every listed pair; ``mu < 0`` selects the frictionless kernel (no tangential
-    history, no torques). ``damp_n``/``damp_t`` are contact dashpot ratios of critical damping.
-    ``pkn[k]`` receives the normal tangent stiffness (0 when open)."""
-    nchunk = chunks(pi.shape[0])
-    for c in prange(nchunk):
-        lo, hi = chunk_bounds(c, nchunk, pi.shape[0])
-        pair_range(
-            lo,
-            hi,
-            x,
-            v,
-            omega,
-            r,
-            box,
-            edot,
-            pi,
-            pj,
-            ft,
-            pf,
-            pt,
-            pkn,
-            E_star,
-            G_star,
-            mu,
-            dt,
-            damp_n,
-            damp_t,
-            mass,
-        )
+    bp, bk, bs, x, v, omega, r, box, edot, pi, pj, jslot, ft, F, T, buf, pf, pkn,
+    E_star, G_star, mu, dt, damp_n, damp_t, mass, store,
+):  # fmt: skip
+    """Forces of every listed pair, block by block: block b owns particles bp[b]..bp[b+1]-1, pairs
+    bk[b]..bk[b+1]-1 and slots bs[b]..bs[b+1]-1 of ``buf`` (N_slot x 6: force, torque). ``mu < 0``
+    selects the frictionless kernel (no tangential history, no torques). ``damp_n``/``damp_t``
+    are contact dashpot ratios of critical damping. With ``store`` the force on i of each pair
+    goes to ``pf[k]`` and its normal tangent stiffness to ``pkn[k]`` (0 when open), for the
+    measurements; the time-stepping loop stores only on its last step."""
+    for b in prange(bp.shape[0] - 1):
+        for p in range(bp[b], bp[b + 1]):
+            for a in range(3):
+                F[p, a] = 0.0
+                T[p, a] = 0.0
+        for s in range(bs[b], bs[b + 1]):
+            for a in range(6):
+                buf[s, a] = 0.0
+        pair_block(
+            bk[b], bk[b + 1], x, v, omega, r, box, edot, pi, pj, jslot, ft, F, T, buf, pf, pkn,
+            E_star, G_star, mu, dt, damp_n, damp_t, mass, store,
+        )  # fmt: skip
 
 
-@njit(cache=True)
-def pair_range(
-    lo,
-    hi,
-    x,
-    v,
-    omega,
-    r,
-    box,
-    edot,
-    pi,
-    pj,
-    ft,
-    pf,
-    pt,
-    pkn,
-    E_star,
-    G_star,
-    mu,
-    dt,
-    damp_n,
-    damp_t,
-    mass,
-):
-    """Pairs lo..hi-1, serially (a plain loop: LLVM optimises it far better than a prange body)."""
+@njit(cache=True, fastmath=FASTMATH)
+def pair_block(
+    lo, hi, x, v, omega, r, box, edot, pi, pj, jslot, ft, F, T, buf, pf, pkn,
+    E_star, G_star, mu, dt, damp_n, damp_t, mass, store,
+):  # fmt: skip
+    """Pairs lo..hi-1 of one block, serially (a plain loop: LLVM optimises it far better than a
+    prange body); i is always owned by the block, j when ``jslot[k] < 0``."""
     frictional = mu >= 0.0
     for k in range(lo, hi):
         i = pi[k]
@@ -88,37 +71,38 @@ def pair_range(
         d1 = minimum_image(x[j, 1] - x[i, 1], box[1])
         d2 = minimum_image(x[j, 2] - x[i, 2], box[2])
         dist2 = d0 * d0 + d1 * d1 + d2 * d2
-        rs = r[i] + r[j]
+        ri = r[i]
+        rj = r[j]
+        rs = ri + rj
         if dist2 >= rs * rs:
-            pf[k, 0] = 0.0
-            pf[k, 1] = 0.0
-            pf[k, 2] = 0.0
-            pkn[k] = 0.0
+            if store:
+                pf[k, 0] = 0.0
+                pf[k, 1] = 0.0
+                pf[k, 2] = 0.0
+                pkn[k] = 0.0
             if frictional:
                 ft[k, 0] = 0.0
                 ft[k, 1] = 0.0
                 ft[k, 2] = 0.0
-                pt[k, 0] = 0.0
-                pt[k, 1] = 0.0
-                pt[k, 2] = 0.0
             continue
         dist = np.sqrt(dist2)
-        n0 = d0 / dist
-        n1 = d1 / dist
-        n2 = d2 / dist
+        inv = 1.0 / (dist * rs)  # one division for both 1/dist and 1/(Ri+Rj)
+        idist = rs * inv
+        n0 = d0 * idist
+        n1 = d1 * idist
+        n2 = d2 * idist
         delta = rs - dist
-        a = np.sqrt(r[i] * r[j] / rs * delta)  # contact radius sqrt(R* delta)
+        a = np.sqrt(ri * rj * (dist * inv) * delta)  # contact radius sqrt(R* delta)
         fn = (4.0 / 3.0) * E_star * a * delta  # eq. (5)
         kn = 2.0 * E_star * a
-        pkn[k] = kn
         # velocity of j relative to i: fluctuations + affine flow across the branch
         vr0 = v[j, 0] - v[i, 0] + edot[0] * d0
         vr1 = v[j, 1] - v[i, 1] + edot[1] * d1
         vr2 = v[j, 2] - v[i, 2] + edot[2] * d2
         if frictional:
-            w0 = r[i] * omega[i, 0] + r[j] * omega[j, 0]
-            w1 = r[i] * omega[i, 1] + r[j] * omega[j, 1]
-            w2 = r[i] * omega[i, 2] + r[j] * omega[j, 2]
+            w0 = ri * omega[i, 0] + rj * omega[j, 0]
+            w1 = ri * omega[i, 1] + rj * omega[j, 1]
+            w2 = ri * omega[i, 2] + rj * omega[j, 2]
             vr0 -= w1 * n2 - w2 * n1
             vr1 -= w2 * n0 - w0 * n2
             vr2 -= w0 * n1 - w1 * n0
@@ -130,6 +114,9 @@ def pair_range(
         f0 = -fnt * n0
         f1 = -fnt * n1
         f2 = -fnt * n2
+        t0 = 0.0
+        t1 = 0.0
+        t2 = 0.0
         if frictional:
             vt0 = vr0 - vn * n0
             vt1 = vr1 - vn * n1
@@ -144,12 +131,15 @@ def pair_range(
                 s0 -= sn * n0
                 s1 -= sn * n1
                 s2 -= sn * n2
-                new = s0 * s0 + s1 * s1 + s2 * s2
-                if new > 0.0:
-                    sc = np.sqrt(old / new)
-                    s0 *= sc
-                    s1 *= sc
-                    s2 *= sc
+                q = sn * sn / old  # sin^2 of the turn since the last step
+                if q < SMALL_TURN:  # sqrt(1/(1-q)) by its series: exact to < 1e-18
+                    sc = 1.0 + q * (0.5 + 0.375 * q)
+                else:
+                    new = s0 * s0 + s1 * s1 + s2 * s2
+                    sc = np.sqrt(old / new) if new > 0.0 else 1.0
+                s0 *= sc
+                s1 *= sc
+                s2 *= sc
             kt = 8.0 * G_star * a
             s0 += kt * vt0 * dt
             s1 += kt * vt1 * dt
@@ -173,9 +163,34 @@ def pair_range(
             f0 += s0
             f1 += s1
             f2 += s2
-            pt[k, 0] = n1 * s2 - n2 * s1
-            pt[k, 1] = n2 * s0 - n0 * s2
-            pt[k, 2] = n0 * s1 - n1 * s0
-        pf[k, 0] = f0
-        pf[k, 1] = f1
-        pf[k, 2] = f2
+            t0 = n1 * s2 - n2 * s1  # n x F_t: torque per unit lever arm, the same on i and j
+            t1 = n2 * s0 - n0 * s2
+            t2 = n0 * s1 - n1 * s0
+            T[i, 0] += ri * t0
+            T[i, 1] += ri * t1
+            T[i, 2] += ri * t2
+        F[i, 0] += f0
+        F[i, 1] += f1
+        F[i, 2] += f2
+        sl = jslot[k]
+        if sl < 0:
+            F[j, 0] -= f0
+            F[j, 1] -= f1
+            F[j, 2] -= f2
+            if frictional:
+                T[j, 0] += rj * t0
+                T[j, 1] += rj * t1
+                T[j, 2] += rj * t2
+        else:
+            buf[sl, 0] -= f0
+            buf[sl, 1] -= f1
+            buf[sl, 2] -= f2
+            if frictional:
+                buf[sl, 3] += rj * t0
+                buf[sl, 4] += rj * t1
+                buf[sl, 5] += rj * t2
+        if store:
+            pf[k, 0] = f0
+            pf[k, 1] = f1
+            pf[k, 2] = f2
+            pkn[k] = kn

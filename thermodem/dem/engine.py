@@ -15,8 +15,9 @@ import numba
 import numpy as np
 
 from thermodem.dem import neighbors as nb
+from thermodem.dem.cell import chunks, minimum_image_array
 from thermodem.dem.contact import pair_forces
-from thermodem.dem.integrate import DAMPING_MODELS, gather_kick, run_steps
+from thermodem.dem.integrate import DAMPING_MODELS, particle_pass, run_steps
 from thermodem.dem.measure import contact_sums, coordination
 from thermodem.dem.state import ContactHistory, State
 
@@ -83,6 +84,7 @@ class Engine:
         n = state.n
         self.F = np.zeros((n, 3))
         self.T = np.zeros((n, 3))
+        self._dmax = np.zeros(chunks(n))  # per-chunk displacement of the particle pass
         self.rebuilds = 0
         self.omega0 = 0.0  # natural frequency of the mean contact, for viscous damping
         self.steps = 0
@@ -119,14 +121,17 @@ class Engine:
         elif hasattr(self, "ptr"):
             old = (self.ptr, self.pj, self.ft)
         self.ptr, self.pi, self.pj = nb.build_half_list(s.x, s.radius, s.box, self.skin)
-        self.gptr, self.gidx, self.gsgn = nb.gather_list(s.n, self.pi, self.pj)
         k = self.pj.shape[0]
+        self.nblock = nb.block_count(k)
+        self.bp, self.bk, self.bs, self.jslot, self.rptr, self.rslot = nb.block_layout(
+            s.n, self.ptr, self.pj, self.nblock
+        )
+        self.buf = np.zeros((max(int(self.bs[-1]), 1), 6))
         if old is not None:
             self.ft = nb.transfer_history(old[0], old[1], old[2], self.ptr, self.pj)
         else:
             self.ft = np.zeros((k, 3))
         self.pf = np.zeros((k, 3))
-        self.pt = np.zeros((k, 3))
         self.pkn = np.zeros(k)
         self.x_ref = s.x.copy()
         self.box_ref = s.box.copy()
@@ -189,19 +194,20 @@ class Engine:
 
     # ----------------------------------------------------------------- dynamics
     def _forces(self, dt: float, damp_n: float, damp_t: float, kick: bool) -> None:
-        """Pair forces at the current configuration, gathered per particle; with ``kick`` the
-        second half kick of a step of length ``dt`` follows."""
+        """Pair forces at the current configuration, summed per particle, per-pair forces
+        stored; with ``kick`` the second half kick of a step of length ``dt`` follows."""
         s = self.state
         d = self.damping
         pair_forces(
-            s.x, s.v, s.omega, s.radius, s.box, self.edot, self.pi, self.pj, self.ft, self.pf,
-            self.pt, self.pkn, self.E_star, self.G_star, self._mu_kernel, dt, damp_n, damp_t,
-            self.mass,
+            self.bp, self.bk, self.bs, s.x, s.v, s.omega, s.radius, s.box, self.edot, self.pi,
+            self.pj, self.jslot, self.ft, self.F, self.T, self.buf, self.pf, self.pkn,
+            self.E_star, self.G_star, self._mu_kernel, dt, damp_n, damp_t, self.mass, True,
         )  # fmt: skip
-        gather_kick(
-            s.v, s.omega, self.F, self.T, self.gptr, self.gidx, self.gsgn, self.pf, self.pt,
-            s.radius, self.inv_m, self.inv_I, self.mass, self.inertia, dt,
-            DAMPING_MODELS[d.model], d.coefficient, self.omega0, self.frictional, kick,
+        particle_pass(
+            s.x, s.v, s.omega, self.F, self.T, s.box, self.edot, self.x_ref, self.box_ref,
+            self.rptr, self.rslot, self.buf, self.inv_m, self.inv_I, self.mass, self.inertia, dt,
+            DAMPING_MODELS[d.model], d.coefficient, self.omega0, self.frictional, True, kick,
+            False, self._dmax,
         )  # fmt: skip
 
     def evaluate(self) -> None:
@@ -219,56 +225,29 @@ class Engine:
         left = int(nsteps)
         while left > 0:
             done, rebuild = run_steps(
-                left,
-                s.x,
-                s.v,
-                s.omega,
-                self.F,
-                self.T,
-                s.radius,
-                s.box,
-                self.edot,
-                self.x_ref,
-                self.box_ref,
-                self.pi,
-                self.pj,
-                self.gptr,
-                self.gidx,
-                self.gsgn,
-                self.ft,
-                self.pf,
-                self.pt,
-                self.pkn,
-                self.inv_m,
-                self.inv_I,
-                self.mass,
-                self.inertia,
-                self.E_star,
-                self.G_star,
-                self._mu_kernel,
-                self.dt,
-                model,
-                d.coefficient,
-                self.omega0,
-                d.contact_normal,
-                d.contact_tangential,
-                self._skin_budget(),
-                self.cutoff,
-            )
+                left, s.x, s.v, s.omega, self.F, self.T, s.radius, s.box, self.edot,
+                self.x_ref, self.box_ref, self.pi, self.pj, self.bp, self.bk, self.bs,
+                self.jslot, self.rptr, self.rslot, self.buf, self.ft, self.pf, self.pkn,
+                self.inv_m, self.inv_I, self.mass, self.inertia, self.E_star, self.G_star,
+                self._mu_kernel, self.dt, model, d.coefficient, self.omega0, d.contact_normal,
+                d.contact_tangential, self._skin_budget(), self.cutoff,
+            )  # fmt: skip
             left -= done
             self.steps += done
             s.step += done
             s.time += done * self.dt
             if rebuild:  # the step has drifted; its forces need the new list
+                self._check_sane()
                 self._build()
                 self._forces(self.dt, d.contact_normal, d.contact_tangential, True)
         self._check_sane()
 
     def _check_sane(self) -> None:
         s = self.state
-        if not (np.all(np.isfinite(s.x)) and np.all(np.isfinite(s.v))):
+        inside = np.all((s.x >= 0.0) & (s.x < s.box))  # false if a particle jumped > 1 cell
+        if not (inside and np.all(np.isfinite(s.v))):
             raise EngineError(
-                f"non-finite positions or velocities after step {s.step}: the time step "
+                f"non-finite or runaway positions or velocities after step {s.step}: the time step "
                 f"{self.dt:.3e} s is unstable; lower numerics.timestep_factor (now {self.dt_factor})"
             )
         rmax = self._max_overlap() / (0.5 * float(s.radius.max()))
@@ -343,7 +322,7 @@ class Engine:
         """Per-contact arrays (i, j, overlap, normal force, force on i, branch) for snapshots."""
         s = self.state
         d = s.x[self.pj] - s.x[self.pi]
-        d -= s.box * np.floor(d / s.box + 0.5)
+        d = minimum_image_array(d, s.box)
         dist = np.sqrt(np.sum(d * d, axis=1))
         delta = s.radius[self.pi] + s.radius[self.pj] - dist
         c = delta > 0

@@ -1,7 +1,8 @@
 """Velocity Verlet for translation and rotation, with damping, as two fused particle passes.
 
-A step is: kick (half) + drift [``kick_drift``], pair forces [contact.pair_forces], gather of
-the pair forces in a fixed order + kick (half) [``gather_kick``]. Velocities are fluctuations
+A step is: pair forces accumulated per particle [contact.pair_forces], then one particle pass
+[``particle_pass``]: the cross-block slots added in a fixed order, the second half kick, and
+already the next step's first half kick and drift. Velocities are fluctuations
 about the affine flow of the cell: the drift maps x -> x (1 + eps_dot dt) + v dt and the cell
 edges by the same factor.
 
@@ -17,9 +18,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from thermodem.dem.cell import shift_into
+from thermodem.dem.cell import chunks, minimum_image, shift_into
 from thermodem.dem.contact import pair_forces
-from thermodem.dem.neighbors import max_displacement_sq
 
 NONE, LOCAL, VISCOUS = 0, 1, 2
 DAMPING_MODELS = {"none": NONE, "local": LOCAL, "viscous": VISCOUS}
@@ -38,196 +38,91 @@ def _damped(f, v, model, c, scale):
     return f
 
 
-@njit(cache=True, parallel=True)
-def kick_drift(
-    x, v, omega, F, T, box, edot, inv_m, inv_I, mass, inertia, r, dt, model, c, w0, rotate
-):
-    """First half kick with the stored forces, then the drift (affine + fluctuation)."""
-    h = 0.5 * dt
-    for p in prange(x.shape[0]):
-        sm = mass[p] * w0
+@njit(cache=True, inline="always")
+def _kick(p, v, omega, F, T, h, inv_m, inv_I, mass, inertia, model, c, w0, rotate):
+    sm = mass[p] * w0
+    for a in range(3):
+        v[p, a] += h * _damped(F[p, a], v[p, a], model, c, sm) * inv_m[p]
+    if rotate:
+        si = inertia[p] * w0
         for a in range(3):
-            v[p, a] += h * _damped(F[p, a], v[p, a], model, c, sm) * inv_m[p]
-        if rotate:
-            si = inertia[p] * w0
-            for a in range(3):
-                omega[p, a] += h * _damped(T[p, a], omega[p, a], model, c, si) * inv_I[p]
-        for a in range(3):
-            f = 1.0 + edot[a] * dt
-            x[p, a] = shift_into(x[p, a] * f + v[p, a] * dt, box[a] * f)
+            omega[p, a] += h * _damped(T[p, a], omega[p, a], model, c, si) * inv_I[p]
 
 
 @njit(cache=True, parallel=True)
-def gather_kick(
-    v,
-    omega,
-    F,
-    T,
-    gptr,
-    gidx,
-    gsgn,
-    pf,
-    pt,
-    r,
-    inv_m,
-    inv_I,
-    mass,
-    inertia,
-    dt,
-    model,
-    c,
-    w0,
-    rotate,
-    kick,
-):
-    """Sum each particle's pair forces in ascending pair order (bitwise reproducible on any
-    number of threads), store the net force/torque, then the second half kick."""
+def particle_pass(
+    x, v, omega, F, T, box, edot, x_ref, box_ref, rptr, rslot, buf, inv_m, inv_I, mass, inertia,
+    dt, model, c, w0, rotate, close, kick, drift, dmax,
+):  # fmt: skip
+    """One pass over the particles doing, in this order, what the step needs of each:
+    ``close``: add the forces later blocks left in its slots, in block order (the same sum on
+    any number of threads), then with ``kick`` the second half kick of the step just computed;
+    ``drift``: the first half kick of the next step, the drift (affine + fluctuation) and its
+    squared non-affine displacement since the list was built, reduced per fixed chunk into
+    ``dmax``. Fusing the end of one step with the start of the next reads every particle once
+    per step instead of four times."""
     h = 0.5 * dt
-    for p in prange(v.shape[0]):
-        f0 = 0.0
-        f1 = 0.0
-        f2 = 0.0
-        t0 = 0.0
-        t1 = 0.0
-        t2 = 0.0
-        for e in range(gptr[p], gptr[p + 1]):
-            k = gidx[e]
-            sg = gsgn[e]  # +1: p is the pair's i, -1: its j (no branch in the hot loop)
-            f0 += sg * pf[k, 0]
-            f1 += sg * pf[k, 1]
-            f2 += sg * pf[k, 2]
-            if rotate:
-                t0 += pt[k, 0]
-                t1 += pt[k, 1]
-                t2 += pt[k, 2]
-        F[p, 0] = f0
-        F[p, 1] = f1
-        F[p, 2] = f2
-        if rotate:
-            T[p, 0] = r[p] * t0
-            T[p, 1] = r[p] * t1
-            T[p, 2] = r[p] * t2
-        if kick:
-            sm = mass[p] * w0
-            for a in range(3):
-                v[p, a] += h * _damped(F[p, a], v[p, a], model, c, sm) * inv_m[p]
-            if rotate:
-                si = inertia[p] * w0
+    n = x.shape[0]
+    nchunk = dmax.shape[0]
+    for ch in prange(nchunk):
+        m = 0.0
+        for p in range(ch * n // nchunk, (ch + 1) * n // nchunk):
+            if close:
+                for e in range(rptr[p], rptr[p + 1]):
+                    s = rslot[e]
+                    for a in range(3):
+                        F[p, a] += buf[s, a]
+                    if rotate:
+                        for a in range(3):
+                            T[p, a] += buf[s, 3 + a]
+                if kick:
+                    _kick(p, v, omega, F, T, h, inv_m, inv_I, mass, inertia, model, c, w0, rotate)
+            if drift:
+                _kick(p, v, omega, F, T, h, inv_m, inv_I, mass, inertia, model, c, w0, rotate)
+                d2 = 0.0
                 for a in range(3):
-                    omega[p, a] += h * _damped(T[p, a], omega[p, a], model, c, si) * inv_I[p]
+                    f = 1.0 + edot[a] * dt
+                    bn = box[a] * f
+                    x[p, a] = shift_into(x[p, a] * f + v[p, a] * dt, bn)
+                    d = minimum_image(x[p, a] - x_ref[p, a] * (bn / box_ref[a]), bn)
+                    d2 += d * d
+                m = max(m, d2)
+        dmax[ch] = m
 
 
 @njit(cache=True)
 def run_steps(
-    nsteps,
-    x,
-    v,
-    omega,
-    F,
-    T,
-    r,
-    box,
-    edot,
-    x_ref,
-    box_ref,
-    pi,
-    pj,
-    gptr,
-    gidx,
-    gsgn,
-    ft,
-    pf,
-    pt,
-    pkn,
-    inv_m,
-    inv_I,
-    mass,
-    inertia,
-    E_star,
-    G_star,
-    mu,
-    dt,
-    model,
-    c,
-    w0,
-    damp_n,
-    damp_t,
-    skin_budget,
-    cutoff,
-):
+    nsteps, x, v, omega, F, T, r, box, edot, x_ref, box_ref,
+    pi, pj, bp, bk, bs, jslot, rptr, rslot, buf, ft, pf, pkn,
+    inv_m, inv_I, mass, inertia, E_star, G_star, mu, dt, model, c, w0, damp_n, damp_t,
+    skin_budget, cutoff,
+):  # fmt: skip
     """Advance up to ``nsteps`` steps. Returns the number of steps completed; it stops early,
     after a drift and *before* that step's forces, when a pair outside the neighbour list could
-    have closed (the caller, ``Engine.run``, rebuilds the list and computes that step's forces)."""
+    have closed (the caller, ``Engine.run``, rebuilds the list and computes that step's forces).
+    Per-pair forces and stiffnesses (``pf``, ``pkn``) are stored on the last step only."""
     rotate = mu >= 0.0
+    dmax = np.zeros(chunks(x.shape[0]))
+    particle_pass(
+        x, v, omega, F, T, box, edot, x_ref, box_ref, rptr, rslot, buf, inv_m, inv_I, mass,
+        inertia, dt, model, c, w0, rotate, False, False, True, dmax,
+    )  # fmt: skip
     for s in range(nsteps):
-        kick_drift(
-            x,
-            v,
-            omega,
-            F,
-            T,
-            box,
-            edot,
-            inv_m,
-            inv_I,
-            mass,
-            inertia,
-            r,
-            dt,
-            model,
-            c,
-            w0,
-            rotate,
-        )
         strain = 0.0
         for a in range(3):
-            box[a] *= 1.0 + edot[a] * dt
+            box[a] *= 1.0 + edot[a] * dt  # the value particle_pass drifted into
             e = abs(box[a] / box_ref[a] - 1.0)
             strain = max(strain, e)
-        md = np.sqrt(max_displacement_sq(x, x_ref, box, box_ref))
+        md = np.sqrt(dmax.max())
         if 2.0 * md + strain * cutoff >= skin_budget:
             return s + 1, True
+        last = s == nsteps - 1
         pair_forces(
-            x,
-            v,
-            omega,
-            r,
-            box,
-            edot,
-            pi,
-            pj,
-            ft,
-            pf,
-            pt,
-            pkn,
-            E_star,
-            G_star,
-            mu,
-            dt,
-            damp_n,
-            damp_t,
-            mass,
-        )
-        gather_kick(
-            v,
-            omega,
-            F,
-            T,
-            gptr,
-            gidx,
-            gsgn,
-            pf,
-            pt,
-            r,
-            inv_m,
-            inv_I,
-            mass,
-            inertia,
-            dt,
-            model,
-            c,
-            w0,
-            rotate,
-            True,
-        )
+            bp, bk, bs, x, v, omega, r, box, edot, pi, pj, jslot, ft, F, T, buf, pf, pkn,
+            E_star, G_star, mu, dt, damp_n, damp_t, mass, last,
+        )  # fmt: skip
+        particle_pass(
+            x, v, omega, F, T, box, edot, x_ref, box_ref, rptr, rslot, buf, inv_m, inv_I, mass,
+            inertia, dt, model, c, w0, rotate, True, True, not last, dmax,
+        )  # fmt: skip
     return nsteps, False

@@ -1,8 +1,8 @@
 """Verlet half neighbour list in CSR form, built with linked cells, and its rebuild criterion.
 
 Allocate and update are separate (jax-md): ``build_half_list`` returns a flat CSR list (freud
-style) of pairs i < j whose surfaces are within ``skin``; ``gather_list`` turns it into the
-per-particle list the force gather walks in a fixed order (deterministic sums on any thread count);
+style) of pairs i < j whose surfaces are within ``skin``; ``block_layout`` cuts it into blocks
+of rows for the deterministic parallel force pass (see contact.py);
 ``transfer_history`` carries the tangential contact history from the old list to the new one.
 """
 
@@ -112,28 +112,69 @@ def build_half_list(x: np.ndarray, r: np.ndarray, box: np.ndarray, skin: float):
     return ptr, pi, pj
 
 
+BLOCK_PAIRS = 2048  # pairs per block at least; the count of blocks is a power of two <= 16
+
+
+def block_count(npairs: int) -> int:
+    """Number of pair blocks for a list of ``npairs``: a function of the list only (never of the
+    thread count, so sums are the same on any number of threads); a power of two, so 2, 4, 8 and
+    16 threads share the blocks evenly."""
+    nb = 1
+    while nb < 16 and npairs >= 2 * nb * BLOCK_PAIRS:
+        nb *= 2
+    return nb
+
+
 @njit(cache=True)
-def gather_list(n: int, pi: np.ndarray, pj: np.ndarray):
-    """Per-particle list of the pairs it belongs to, in ascending pair order, with the sign of
-    the pair force it receives (+1 as the pair's i, -1 as its j). Returns (gptr[N+1], gidx, gsgn)."""
-    counts = np.zeros(n, np.int64)
-    for k in range(pi.shape[0]):
-        counts[pi[k]] += 1
-        counts[pj[k]] += 1
-    gptr = np.zeros(n + 1, np.int64)
-    for p in range(n):
-        gptr[p + 1] = gptr[p] + counts[p]
-    gidx = np.empty(gptr[n], np.int64)
-    gsgn = np.empty(gptr[n], np.float64)
-    pos = gptr[:-1].copy()
-    for k in range(pi.shape[0]):
-        gidx[pos[pi[k]]] = k
-        gsgn[pos[pi[k]]] = 1.0
-        pos[pi[k]] += 1
-        gidx[pos[pj[k]]] = k
-        gsgn[pos[pj[k]]] = -1.0
-        pos[pj[k]] += 1
-    return gptr, gidx, gsgn
+def block_layout(n: int, ptr: np.ndarray, pj: np.ndarray, nblock: int):
+    """Cut the CSR half list into ``nblock`` blocks of whole rows with about equal pair counts.
+
+    Returns (bp[nb+1] particle bounds, bk[nb+1] pair bounds, bs[nb+1] slot bounds, jslot[K] the
+    slot of pair k's j when a later block owns it (else -1), rptr[N+1] and rslot: the slots each
+    particle collects after the pass, in block order)."""
+    npair = pj.shape[0]
+    bp = np.empty(nblock + 1, np.int64)
+    bp[0] = 0
+    p = 0
+    for b in range(1, nblock):
+        goal = (b * npair) // nblock
+        while p < n and ptr[p] < goal:
+            p += 1
+        bp[b] = p
+    bp[nblock] = n
+    bk = np.empty(nblock + 1, np.int64)
+    for b in range(nblock + 1):
+        bk[b] = ptr[bp[b]]
+    jslot = np.full(npair, -1, np.int64)
+    mark = np.full(n, -1, np.int64)
+    slot_of = np.full(n, -1, np.int64)
+    slot_particle = np.empty(npair, np.int64)
+    bs = np.zeros(nblock + 1, np.int64)
+    ns = 0
+    for b in range(nblock):
+        for k in range(bk[b], bk[b + 1]):
+            j = pj[k]
+            if j < bp[b + 1]:
+                continue
+            if mark[j] != b:
+                mark[j] = b
+                slot_of[j] = ns
+                slot_particle[ns] = j
+                ns += 1
+            jslot[k] = slot_of[j]
+        bs[b + 1] = ns
+    rptr = np.zeros(n + 1, np.int64)
+    for s in range(ns):
+        rptr[slot_particle[s] + 1] += 1
+    for q in range(n):
+        rptr[q + 1] += rptr[q]
+    rslot = np.empty(ns, np.int64)
+    pos = rptr[:-1].copy()
+    for s in range(ns):  # ascending slots = ascending blocks
+        q = slot_particle[s]
+        rslot[pos[q]] = s
+        pos[q] += 1
+    return bp, bk, bs, jslot, rptr, rslot
 
 
 @njit(cache=True)
@@ -161,16 +202,3 @@ def transfer_history(old_ptr, old_j, old_ft, new_ptr, new_j):
                 ft[k, 1] = old_ft[lo, 1]
                 ft[k, 2] = old_ft[lo, 2]
     return ft
-
-
-@njit(cache=True)
-def max_displacement_sq(x, x_ref, box, box_ref):
-    """Largest squared non-affine displacement since the list was built."""
-    m = 0.0
-    for i in range(x.shape[0]):
-        d2 = 0.0
-        for a in range(3):
-            d = minimum_image(x[i, a] - x_ref[i, a] * (box[a] / box_ref[a]), box[a])
-            d2 += d * d
-        m = max(m, d2)
-    return m

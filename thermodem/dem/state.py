@@ -95,6 +95,14 @@ class State:
         vs = self.solid_volume()
         return (self.volume - vs) / vs
 
+    def reordered(self, order: np.ndarray) -> State:
+        """A copy with particle k of the new state = particle ``order[k]`` of this one."""
+        order = np.asarray(order, dtype=np.int64)
+        new = self.copy()
+        for name in ("x", "radius0", "v", "omega", "radius"):
+            setattr(new, name, np.ascontiguousarray(getattr(self, name)[order]))
+        return new
+
     def copy(self) -> State:
         return State(
             x=self.x.copy(),
@@ -126,3 +134,13 @@ class ContactHistory:
 
     def __len__(self) -> int:
         return int(self.i.shape[0])
+
+    def reordered(self, order: np.ndarray) -> ContactHistory:
+        """The history of `State.reordered(order)`: labels mapped, pairs kept as i < j."""
+        order = np.asarray(order, dtype=np.int64)
+        new_label = np.empty_like(order)
+        new_label[order] = np.arange(order.size)
+        i, j = new_label[self.i], new_label[self.j]
+        swap = i > j
+        ft = np.where(swap[:, None], -self.ft, self.ft)  # the force on the lower label
+        return ContactHistory(np.where(swap, j, i), np.where(swap, i, j), np.ascontiguousarray(ft))
