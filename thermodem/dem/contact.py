@@ -64,12 +64,22 @@ def pair_block(
     """Pairs lo..hi-1 of one block, serially (a plain loop: LLVM optimises it far better than a
     prange body); i is always owned by the block, j when ``jslot[k] < 0``."""
     frictional = mu >= 0.0
+    # loop invariants as scalars: the loop writes arrays, so LLVM cannot hoist array reads
+    L0 = box[0]
+    L1 = box[1]
+    L2 = box[2]
+    e0 = edot[0]
+    e1 = edot[1]
+    e2 = edot[2]
+    fn_c = (4.0 / 3.0) * E_star
+    kn_c = 2.0 * E_star
+    kt_c = 8.0 * G_star
     for k in range(lo, hi):
         i = pi[k]
         j = pj[k]
-        d0 = minimum_image(x[j, 0] - x[i, 0], box[0])
-        d1 = minimum_image(x[j, 1] - x[i, 1], box[1])
-        d2 = minimum_image(x[j, 2] - x[i, 2], box[2])
+        d0 = minimum_image(x[j, 0] - x[i, 0], L0)
+        d1 = minimum_image(x[j, 1] - x[i, 1], L1)
+        d2 = minimum_image(x[j, 2] - x[i, 2], L2)
         dist2 = d0 * d0 + d1 * d1 + d2 * d2
         ri = r[i]
         rj = r[j]
@@ -93,12 +103,12 @@ def pair_block(
         n2 = d2 * idist
         delta = rs - dist
         a = np.sqrt(ri * rj * (dist * inv) * delta)  # contact radius sqrt(R* delta)
-        fn = (4.0 / 3.0) * E_star * a * delta  # eq. (5)
-        kn = 2.0 * E_star * a
+        fn = fn_c * a * delta  # eq. (5)
+        kn = kn_c * a
         # velocity of j relative to i: fluctuations + affine flow across the branch
-        vr0 = v[j, 0] - v[i, 0] + edot[0] * d0
-        vr1 = v[j, 1] - v[i, 1] + edot[1] * d1
-        vr2 = v[j, 2] - v[i, 2] + edot[2] * d2
+        vr0 = v[j, 0] - v[i, 0] + e0 * d0
+        vr1 = v[j, 1] - v[i, 1] + e1 * d1
+        vr2 = v[j, 2] - v[i, 2] + e2 * d2
         if frictional:
             w0 = ri * omega[i, 0] + rj * omega[j, 0]
             w1 = ri * omega[i, 1] + rj * omega[j, 1]
@@ -140,7 +150,7 @@ def pair_block(
                 s0 *= sc
                 s1 *= sc
                 s2 *= sc
-            kt = 8.0 * G_star * a
+            kt = kt_c * a
             s0 += kt * vt0 * dt
             s1 += kt * vt1 * dt
             s2 += kt * vt2 * dt

@@ -64,6 +64,16 @@ def particle_pass(
     h = 0.5 * dt
     n = x.shape[0]
     nchunk = dmax.shape[0]
+    # loop invariants as scalars: the kernel writes arrays, so LLVM cannot hoist array reads
+    f0 = 1.0 + edot[0] * dt
+    f1 = 1.0 + edot[1] * dt
+    f2 = 1.0 + edot[2] * dt
+    b0 = box[0] * f0
+    b1 = box[1] * f1
+    b2 = box[2] * f2
+    s0 = b0 / box_ref[0]
+    s1 = b1 / box_ref[1]
+    s2 = b2 / box_ref[2]
     for ch in prange(nchunk):
         m = 0.0
         for p in range(ch * n // nchunk, (ch + 1) * n // nchunk):
@@ -79,14 +89,13 @@ def particle_pass(
                     _kick(p, v, omega, F, T, h, inv_m, inv_I, mass, inertia, model, c, w0, rotate)
             if drift:
                 _kick(p, v, omega, F, T, h, inv_m, inv_I, mass, inertia, model, c, w0, rotate)
-                d2 = 0.0
-                for a in range(3):
-                    f = 1.0 + edot[a] * dt
-                    bn = box[a] * f
-                    x[p, a] = shift_into(x[p, a] * f + v[p, a] * dt, bn)
-                    d = minimum_image(x[p, a] - x_ref[p, a] * (bn / box_ref[a]), bn)
-                    d2 += d * d
-                m = max(m, d2)
+                x[p, 0] = shift_into(x[p, 0] * f0 + v[p, 0] * dt, b0)
+                x[p, 1] = shift_into(x[p, 1] * f1 + v[p, 1] * dt, b1)
+                x[p, 2] = shift_into(x[p, 2] * f2 + v[p, 2] * dt, b2)
+                d0 = minimum_image(x[p, 0] - x_ref[p, 0] * s0, b0)
+                d1 = minimum_image(x[p, 1] - x_ref[p, 1] * s1, b1)
+                d2 = minimum_image(x[p, 2] - x_ref[p, 2] * s2, b2)
+                m = max(m, d0 * d0 + d1 * d1 + d2 * d2)
         dmax[ch] = m
 
 
