@@ -138,11 +138,18 @@ def test_energy_conservation_frictionless(dense_frictionless):
     assert abs(e1 - e0) / e0 < 1e-6
 
 
-def test_one_and_two_threads_bitwise(dense_frictional):
+@pytest.mark.parametrize("block_pairs", [None, 32])
+def test_one_and_two_threads_bitwise(dense_frictional, monkeypatch, block_pairs):
+    """Same bits on 1 and 2 threads, with the list as one block and cut into 16 blocks (so the
+    cross-block slots carry part of the forces)."""
     import numba
+
+    from thermodem.dem import neighbors
 
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("needs 2 threads")
+    if block_pairs is not None:
+        monkeypatch.setattr(neighbors, "BLOCK_PAIRS", block_pairs)
     _, stages = dense_frictional
     res = stages[-1][1]
     out = []
@@ -153,8 +160,30 @@ def test_one_and_two_threads_bitwise(dense_frictional):
         eng.run(10000)
         out.append((st.x.copy(), st.v.copy(), eng.measure()["sigma"]))
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert eng.nblock == (1 if block_pairs is None else 16)
+    assert (eng.bs[-1] > 0) == (block_pairs is not None)
     for a, b in zip(out[0], out[1], strict=True):
         assert np.array_equal(a, b)
+
+
+def test_blocks_change_only_the_summation_order(dense_frictional, monkeypatch):
+    """Forces and torques with the pairs cut into 16 blocks equal those of one block to
+    rounding, and Newton's third law holds through the cross-block slots: the net force on the
+    packing sums to zero."""
+    from thermodem.dem import neighbors
+
+    _, stages = dense_frictional
+    res = stages[-1][1]
+    one = Engine(res.state.copy(), res.history, mu=0.35)
+    monkeypatch.setattr(neighbors, "BLOCK_PAIRS", 32)
+    many = Engine(res.state.copy(), res.history, mu=0.35)
+    assert one.nblock == 1 and many.nblock == 16 and many.bs[-1] > 0.1 * res.state.n
+    scale = np.abs(one.pf).max()  # contact forces: the net forces are their small residuals
+    tscale = scale * float(res.state.radius.max())
+    assert np.abs(many.F - one.F).max() < 1e-13 * scale
+    assert np.abs(many.T - one.T).max() < 1e-13 * tscale
+    assert np.abs(many.F.sum(axis=0)).max() < 1e-13 * scale * res.state.n
+    assert np.array_equal(many.pf, one.pf)  # the per-pair forces do not depend on the blocks
 
 
 def test_unstable_time_step_is_detected(dense_frictionless):

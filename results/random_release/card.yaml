@@ -75,6 +75,7 @@ release:
   unbalanced_force_tolerance: 0.0001
   max_steps: 2000000
 numerics:
+  preset: null
   timestep_factor: 0.2
   density_scaling: 100000.0
   strain_rate_multiplier: 1.0
