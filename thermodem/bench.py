@@ -195,47 +195,86 @@ def main(
     lammps: bool = False,
     lammps_dir: Path | None = None,
     jit: bool = True,
+    repeats: int = 5,
     log=print,
 ) -> dict:
+    """Time the engine (and LAMMPS) in ``repeats`` interleaved rounds: on a shared machine the
+    load drifts, so every round runs each configuration once, and the figures are medians over
+    rounds, the speed-ups medians of the per-round ratios (side by side, same sitting)."""
     import numba
 
     state, history = standard_state(log=log)
     threads = threads or sorted({1, numba.config.NUMBA_NUM_THREADS})
-    out = {"n": state.n, "steps": steps, "runs": []}
+    out: dict = {"n": state.n, "steps": steps, "repeats": repeats, "runs": [], "rounds": []}
+    script = None
+    if lammps or lammps_dir:
+        d = lammps_dir or Path("results") / "bench" / "lammps"
+        skin = 0.1 * 2 * float(np.mean(state.radius0))
+        probe = time_engine(state, history, threads[0], 10, repeats=1)
+        script = export_lammps(state, d, probe["dt_s"], steps, skin)
+        log(f"LAMMPS data file and input written to {d}")
+    configs = [("thermodem", t) for t in threads]
+    if lammps and script is not None and (shutil.which("lmp") or shutil.which("lmp_serial")):
+        configs += [("lammps", 1), ("lammps", 2)]
+    last: dict = {}
+    for k in range(repeats):
+        row = {}
+        for code, t in configs:
+            if code == "thermodem":
+                r = time_engine(state, history, t, steps, repeats=1)
+                last[t] = r
+                row[f"thermodem_{t}"] = r["wall_s"]
+            else:
+                loop = run_lammps(script, t)
+                if loop is not None:
+                    row[f"lammps_{t}"] = loop
+        out["rounds"].append(row)
+        log(f"round {k + 1}/{repeats}: " + ", ".join(f"{c} {w:.2f} s" for c, w in row.items()))
+
+    def median_of(key):
+        vals = [r[key] for r in out["rounds"] if key in r]
+        return statistics.median(vals) if vals else None
+
+    def ratio(num, den):  # speed of num relative to den, per round
+        vals = [r[den] / r[num] for r in out["rounds"] if num in r and den in r]
+        return statistics.median(vals) if vals else None
+
     for t in threads:
-        r = time_engine(state, history, t, steps)
+        wall = median_of(f"thermodem_{t}")
+        r = {**last[t], "wall_s": wall, "walls_s": [x[f"thermodem_{t}"] for x in out["rounds"]]}
+        r.update(steps_per_s=steps / wall, particle_steps_per_s=state.n * steps / wall)
         out["runs"].append(r)
         log(
             f"thermodem {t} thread(s): {r['particle_steps_per_s'] / 1e6:.2f} M particle-steps/s, "
             f"{r['steps_per_s']:.0f} steps/s, rebuilds {r['rebuilds']}, pairs {r['pairs']}, "
-            f"contacts {r['contacts']} (median of {len(r['walls_s'])}: "
-            f"{', '.join(f'{w:.2f}' for w in r['walls_s'])} s)"
+            f"contacts {r['contacts']} (median of {repeats} rounds)"
         )
-    if len(out["runs"]) > 1:
+    if len(threads) > 1:
+        out["speedup_threads"] = ratio(f"thermodem_{threads[-1]}", f"thermodem_{threads[0]}")
+        log(f"  {threads[-1]}-thread / {threads[0]}-thread speed-up: {out['speedup_threads']:.2f}x")
+    for ranks in (1, 2):
+        wall = median_of(f"lammps_{ranks}")
+        if wall is None:
+            if lammps:
+                log(f"LAMMPS {ranks} rank(s): not available")
+            continue
+        out[f"lammps_{ranks}"] = wall
         log(
-            f"  2-thread / 1-thread speed-up: "
-            f"{out['runs'][1]['steps_per_s'] / out['runs'][0]['steps_per_s']:.2f}x"
+            f"LAMMPS {ranks} rank(s): {state.n * steps / wall / 1e6:.2f} M particle-steps/s "
+            f"(median {wall:.2f} s)"
         )
+        for t in threads:
+            q = ratio(f"thermodem_{t}", f"lammps_{ranks}")
+            if q is not None and (t == ranks or t == threads[0]):
+                out[f"thermodem_{t}_over_lammps_{ranks}"] = q
+                log(f"  thermodem {t} thread(s) / LAMMPS {ranks} rank(s): {q:.2f}x")
+    if "lammps_1" in out and "lammps_2" in out:
+        out["speedup_lammps_ranks"] = ratio("lammps_2", "lammps_1")
+        log(f"  LAMMPS 2-rank / 1-rank speed-up: {out['speedup_lammps_ranks']:.2f}x")
     if jit:
         out["jit"] = jit_times()
         log(
             f"JIT (import + compile + first call): cold {out['jit']['cold']:.1f} s, "
             f"warm {out['jit']['warm']:.1f} s"
         )
-    if lammps or lammps_dir:
-        d = lammps_dir or Path("results") / "bench" / "lammps"
-        skin = 0.1 * 2 * float(np.mean(state.radius0))
-        script = export_lammps(state, d, out["runs"][0]["dt_s"], steps, skin)
-        log(f"LAMMPS data file and input written to {d}")
-        if lammps:
-            for ranks in (1, 2):
-                loop = run_lammps(script, ranks)
-                if loop is None:
-                    log(f"LAMMPS {ranks} rank(s): not available")
-                    continue
-                out[f"lammps_{ranks}"] = loop
-                log(
-                    f"LAMMPS {ranks} rank(s): {state.n * steps / loop / 1e6:.2f} M particle-steps/s "
-                    f"({loop:.2f} s)"
-                )
     return out

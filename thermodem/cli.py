@@ -480,14 +480,28 @@ def bench(
     jit: Annotated[
         bool, typer.Option("--jit/--no-jit", help="Measure Numba JIT cold/warm.")
     ] = True,
+    repeats: Annotated[
+        int, typer.Option("--repeats", min=1, help="Interleaved rounds (medians are quoted).")
+    ] = 5,
 ) -> None:
     """Benchmark the engine on the standard dense state (5093 spheres at 1000 kPa, mu = 0.35,
-    fixed cell): particle-steps/s on 1 and 2 threads, rebuilds, pairs, JIT time. Prints figures;
-    it is not a test. The state is prepared once and cached in results/bench/."""
+    fixed cell): particle-steps/s on 1 and 2 threads, rebuilds, pairs, JIT time; with --lammps
+    LAMMPS on the same state, every configuration once per round so the ratios are side by side.
+    Prints figures (and results/bench/bench.json); it is not a test. The state is prepared once
+    and cached in results/bench/."""
+    import json
+
     from thermodem import bench as b
+    from thermodem._atomic import atomic_write_bytes
 
     t = [int(v) for v in _floats(threads, "--threads")] if threads else None
-    b.main(steps=steps, threads=t, lammps=lammps, lammps_dir=export, jit=jit, log=typer.echo)
+    res = b.main(
+        steps=steps, threads=t, lammps=lammps, lammps_dir=export, jit=jit, repeats=repeats,
+        log=typer.echo,
+    )  # fmt: skip
+    path = b.STANDARD.parent / "bench.json"
+    atomic_write_bytes(path, (json.dumps(res, indent=1, default=float) + "\n").encode())
+    typer.echo(f"figures written to {path}")
 
 
 @app.command()

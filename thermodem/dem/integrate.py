@@ -111,10 +111,14 @@ def run_steps(
     have closed (the caller, ``Engine.run``, rebuilds the list and computes that step's forces).
     Per-pair forces and stiffnesses (``pf``, ``pkn``) are stored on the last step only."""
     rotate = mu >= 0.0
+    # runtime (not literal) booleans: a literal True/False would make Numba compile particle_pass
+    # once more per combination (measured: 3 compilations, +9 s of cold JIT)
+    yes = nsteps >= 0
+    no = not yes
     dmax = np.zeros(chunks(x.shape[0]))
     particle_pass(
         x, v, omega, F, T, box, edot, x_ref, box_ref, rptr, rslot, buf, inv_m, inv_I, mass,
-        inertia, dt, model, c, w0, rotate, False, False, True, dmax,
+        inertia, dt, model, c, w0, rotate, no, no, yes, dmax,
     )  # fmt: skip
     for s in range(nsteps):
         strain = 0.0
@@ -132,6 +136,6 @@ def run_steps(
         )  # fmt: skip
         particle_pass(
             x, v, omega, F, T, box, edot, x_ref, box_ref, rptr, rslot, buf, inv_m, inv_I, mass,
-            inertia, dt, model, c, w0, rotate, True, True, not last, dmax,
+            inertia, dt, model, c, w0, rotate, yes, yes, not last, dmax,
         )  # fmt: skip
     return nsteps, False
