@@ -28,7 +28,7 @@ from numba import njit, prange
 from thermodem.dem.cell import minimum_image
 
 FASTMATH = {"contract", "arcp", "nsz"}
-SMALL_TURN = 1e-6  # below this (n . F_t)^2/|F_t|^2 the magnitude restore uses its series
+TINY_TURN = 1e-12  # (n . F_t)^2 / |F_t|^2 below which the rotated force keeps its projection
 
 
 @njit(cache=True, parallel=True)
@@ -141,15 +141,14 @@ def pair_block(
                 s0 -= sn * n0
                 s1 -= sn * n1
                 s2 -= sn * n2
-                q = sn * sn / old  # sin^2 of the turn since the last step
-                if q < SMALL_TURN:  # sqrt(1/(1-q)) by its series: exact to < 1e-18
-                    sc = 1.0 + q * (0.5 + 0.375 * q)
-                else:
+                # restore the magnitude unless the turn is below 1e-6 rad (sin^2 < TINY_TURN):
+                # then the loss is < 5e-13 relative, and no division is spent on it
+                if sn * sn > TINY_TURN * old:
                     new = s0 * s0 + s1 * s1 + s2 * s2
                     sc = np.sqrt(old / new) if new > 0.0 else 1.0
-                s0 *= sc
-                s1 *= sc
-                s2 *= sc
+                    s0 *= sc
+                    s1 *= sc
+                    s2 *= sc
             kt = kt_c * a
             s0 += kt * vt0 * dt
             s1 += kt * vt1 * dt
