@@ -327,6 +327,44 @@ def test_dask_cluster_gives_the_same_numbers(camp, tmp_path):
     assert np.array_equal(st.x, ref.x) and np.array_equal(st.v, ref.v)
 
 
+def test_cores_shared_by_large_tasks_give_the_same_bits(camp, tmp_path, monkeypatch):
+    """Every task made 'large' (SMALL_SAMPLE = 0): each takes cores // running tasks threads,
+    re-read before every engine run, so a lone task runs on 2 threads. Same bits as the campaign
+    that ran every task on 1 thread."""
+    monkeypatch.setattr(rn, "SMALL_SAMPLE", 0)
+    cards = [(load_card(p), str(p)) for p in sorted(camp.cards_dir.glob("*.yaml"))]
+    outcome = rn.run(cards, out=tmp_path / "results", workers=2)
+    assert not outcome.failed and len(outcome.executed) == 10
+    prov = json.loads((tmp_path / "results" / "random_small" / "provenance.json").read_text())
+    assert prov["executor"]["large_tasks_share_idle_cores"] is True
+    for name in ("lattice_small", "random_small"):
+        assert numbers(rows_of(tmp_path / "results" / name)) == numbers(rows_of(camp.root / name))
+    key = rn.plan(cards[1][0])[1].key
+    st, *_ = read_snapshot(tmp_path / "results" / "random_small" / "tasks" / f"{key}.h5")
+    ref, *_ = read_snapshot(camp.random_dir / "tasks" / f"{key}.h5")
+    assert np.array_equal(st.x, ref.x) and np.array_equal(st.v, ref.v)
+
+
+def test_thread_policy_is_asked_before_every_run(dense_frictional):
+    from thermodem.dem import engine
+
+    _, stages = dense_frictional
+    res = stages[-1][1]
+    asked = []
+    engine.set_thread_policy(lambda: asked.append(1) or 2)
+    try:
+        eng = engine.Engine(res.state.copy(), res.history, mu=0.35)
+        n0 = len(asked)
+        eng.run(10)
+        eng.run(10)
+        assert len(asked) == n0 + 2
+    finally:
+        engine.set_thread_policy(None)
+    fixed = engine.Engine(res.state.copy(), res.history, mu=0.35, threads=1)
+    fixed.run(20)
+    assert np.array_equal(fixed.state.x, eng.state.x)  # 2 threads by policy, 1 fixed: same bits
+
+
 def test_a_failing_task_skips_its_branch_and_exits_1(tmp_path):
     card = tmp_path / "failing.yaml"
     card.write_text(

@@ -302,11 +302,19 @@ _WORKER_QUEUE: Any = None  # progress queue of a local pool worker (set by _work
 PROGRESS_INTERVAL_S = 0.5
 
 
-def _worker_init(threads: int | None, progress_queue: Any, parent_pid: int) -> None:
+_WORKER_RUNNING: Any = None  # shared count of the pool's running tasks (set by _worker_init)
+_WORKER_CORES = 1
+
+
+def _worker_init(
+    threads: int | None, progress_queue: Any, parent_pid: int, running: Any = None, cores: int = 1
+) -> None:
     """Local pool worker: numba threads, the progress queue, and a watchdog that ends the worker
     when the run that started it dies (``kill -9``), so no orphan keeps computing."""
-    global _WORKER_QUEUE
+    global _WORKER_QUEUE, _WORKER_RUNNING, _WORKER_CORES
     _WORKER_QUEUE = progress_queue
+    _WORKER_RUNNING = running
+    _WORKER_CORES = max(1, int(cores))
     if threads:
         import numba
 
@@ -405,6 +413,25 @@ def execute_task(payload: dict[str, Any], progress_queue: Any = None) -> dict[st
     ``payload``: the task description, the card, the parent's (state, history) read from its
     snapshot, and the numba thread count. Returns the new state, contact history, per-contact
     arrays and observables; it writes nothing."""
+    running = _WORKER_RUNNING if payload.get("share_cores") else None
+    if running is None:
+        return _execute(payload, progress_queue)
+    # A large task takes its share of the cores, re-read before every engine run: when the
+    # other workers fall idle (the last long approach of a campaign), it uses their cores too.
+    from thermodem.dem import engine
+
+    with running.get_lock():
+        running.value += 1
+    engine.set_thread_policy(lambda: _WORKER_CORES // max(1, running.value))
+    try:
+        return _execute(payload, progress_queue)
+    finally:
+        engine.set_thread_policy(None)
+        with running.get_lock():
+            running.value -= 1
+
+
+def _execute(payload: dict[str, Any], progress_queue: Any) -> dict[str, Any]:
     t0 = time.perf_counter()
     threads = payload.get("threads")
     if threads and payload["card"].numerics.threads is None:
@@ -753,12 +780,14 @@ def _estimated_particles(sample: SampleCard) -> int:
 class _LocalExecutor:
     """concurrent.futures.ProcessPoolExecutor with spawn workers, created on first submit."""
 
-    def __init__(self, workers: int, threads: int) -> None:
+    def __init__(self, workers: int, threads: int, cores: int | None = None) -> None:
         self.workers = workers
         self.threads = threads
+        self.cores = cores or os.cpu_count() or 1
         self.pool = None
         self.queue = None
         self.capacity = workers
+        self.share_cores = True
 
     def _start(self) -> None:
         import multiprocessing as mp
@@ -766,11 +795,12 @@ class _LocalExecutor:
 
         ctx = mp.get_context("spawn")
         self.queue = ctx.Queue()
+        self.running = ctx.Value("i", 0)
         self.pool = ProcessPoolExecutor(
             max_workers=self.workers,
             mp_context=ctx,
             initializer=_worker_init,
-            initargs=(self.threads, self.queue, os.getpid()),
+            initargs=(self.threads, self.queue, os.getpid(), self.running, self.cores),
         )
 
     def threads_for(self, n_particles: int) -> int:
@@ -815,6 +845,7 @@ class _LocalExecutor:
             "executor": "local process pool (spawn)",
             "workers": self.workers,
             "numba_threads_per_worker": self.threads,
+            "large_tasks_share_idle_cores": self.share_cores,
         }
 
 
@@ -1132,6 +1163,7 @@ def _run_locked(
         node = nodes[key]
         t = node.task
         card, _folder = node.cards[0]
+        n_est = _estimated_particles(_find_sample(card, t.sample))
         pl: dict[str, Any] = {
             "key": key,
             "kind": t.kind,
@@ -1141,7 +1173,9 @@ def _run_locked(
             "p_T_kPa": t.p_T_kPa,
             "dT_K": t.dT_K,
             "mode": t.mode,
-            "threads": executor.threads_for(_estimated_particles(_find_sample(card, t.sample))),
+            "threads": executor.threads_for(n_est),
+            # large local tasks share the cores dynamically (see execute_task)
+            "share_cores": getattr(executor, "share_cores", False) and n_est >= SMALL_SAMPLE,
         }
         if t.parent is not None:
             from thermodem.snapshot import read_snapshot

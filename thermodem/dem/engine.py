@@ -21,6 +21,16 @@ from thermodem.dem.integrate import DAMPING_MODELS, particle_pass, run_steps
 from thermodem.dem.measure import contact_sums, coordination
 from thermodem.dem.state import ContactHistory, State
 
+_POLICY = None  # () -> thread count, asked before every run when Engine.threads is None
+
+
+def set_thread_policy(policy) -> None:
+    """Let a process (a runner worker) choose the thread count of engines created without one:
+    ``policy()`` is asked before every ``run``/``evaluate`` call (None: leave numba's setting).
+    Safe at any point of a run: the kernels give the same bits on any thread count."""
+    global _POLICY
+    _POLICY = policy
+
 
 class EngineError(RuntimeError):
     """A run that cannot go on (unstable time step, bad input); the message names the remedy."""
@@ -110,8 +120,9 @@ class Engine:
         return self.mu if self.frictional else -1.0  # < 0 selects the frictionless kernel
 
     def _threads(self):
-        if self.threads is not None:
-            numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
+        n = self.threads if self.threads is not None else (_POLICY() if _POLICY else None)
+        if n is not None:
+            numba.set_num_threads(max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))
 
     def _build(self, history: ContactHistory | None = None) -> None:
         s = self.state
