@@ -31,6 +31,13 @@ FASTMATH = {"contract", "arcp", "nsz"}
 TINY_TURN = 1e-12  # (n . F_t)^2 / |F_t|^2 below which the rotated force keeps its projection
 
 
+@njit(cache=True, inline="always")
+def _add3(a, row, col, u0, u1, u2):
+    a[row, col] += u0
+    a[row, col + 1] += u1
+    a[row, col + 2] += u2
+
+
 @njit(cache=True, parallel=True)
 def pair_forces(
     bp, bk, bs, x, v, omega, r, box, edot, pi, pj, jslot, ft, F, T, buf, pf, pkn,
@@ -175,29 +182,17 @@ def pair_block(
             t0 = n1 * s2 - n2 * s1  # n x F_t: torque per unit lever arm, the same on i and j
             t1 = n2 * s0 - n0 * s2
             t2 = n0 * s1 - n1 * s0
-            T[i, 0] += ri * t0
-            T[i, 1] += ri * t1
-            T[i, 2] += ri * t2
-        F[i, 0] += f0
-        F[i, 1] += f1
-        F[i, 2] += f2
+            _add3(T, i, 0, ri * t0, ri * t1, ri * t2)
+        _add3(F, i, 0, f0, f1, f2)
         sl = jslot[k]
-        if sl < 0:
-            F[j, 0] -= f0
-            F[j, 1] -= f1
-            F[j, 2] -= f2
+        if sl < 0:  # j is this block's: in place
+            _add3(F, j, 0, -f0, -f1, -f2)
             if frictional:
-                T[j, 0] += rj * t0
-                T[j, 1] += rj * t1
-                T[j, 2] += rj * t2
-        else:
-            buf[sl, 0] -= f0
-            buf[sl, 1] -= f1
-            buf[sl, 2] -= f2
+                _add3(T, j, 0, rj * t0, rj * t1, rj * t2)
+        else:  # j belongs to a later block: its slot
+            _add3(buf, sl, 0, -f0, -f1, -f2)
             if frictional:
-                buf[sl, 3] += rj * t0
-                buf[sl, 4] += rj * t1
-                buf[sl, 5] += rj * t2
+                _add3(buf, sl, 3, rj * t0, rj * t1, rj * t2)
         if store:
             pf[k, 0] = f0
             pf[k, 1] = f1
