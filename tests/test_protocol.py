@@ -148,3 +148,54 @@ def test_heating_conserves_mass_and_uses_reference_radius(dense_frictionless):
 
 def test_small_card_is_valid():
     assert small_card().samples[0].packing.n_particles == 200
+
+
+class _Stop(Exception):
+    pass
+
+
+def test_interrupted_stage_resumes_from_its_checkpoint_bit_for_bit(dense_frictional, tmp_path):
+    """A 10 -> 100 kPa stage of a frictional packing, checkpointed at every check, interrupted
+    after 7 checks and resumed from the file: the same state, history and steps as one
+    uninterrupted run; a checkpoint with another tag is ignored."""
+    from thermodem.protocol.api import Checkpoint
+
+    card, stages = dense_frictional
+    start = stages[0][1]  # the 10 kPa state
+    mu = card.samples[0].mu_compression
+    rate = card.compression.max_strain_rate_per_s
+
+    def stage(checkpoint=None, progress=None):
+        res, _ = compress_to(
+            start.state.copy(), start.history, 100e3, mu, card, rate, "t", progress,
+            checkpoint=checkpoint,
+        )  # fmt: skip
+        return res
+
+    ref_calls = []
+    ref = stage(progress=ref_calls.append)
+    ck = Checkpoint(tmp_path / "stage.partial.npz", "task-a", interval_s=0.0)
+    calls = []
+
+    def interrupt(_info):
+        calls.append(1)
+        if len(calls) == 7:
+            raise _Stop
+
+    with pytest.raises(_Stop):
+        stage(ck, interrupt)
+    assert ck.path.exists() and ck.load() is not None
+    assert Checkpoint(ck.path, "task-b").load() is None  # another task's file: not used
+    resumed_calls = []
+    res = stage(Checkpoint(ck.path, "task-a", interval_s=1e9), resumed_calls.append)
+    assert len(resumed_calls) == len(ref_calls) - 6  # it went on from check 7, not from 0
+    assert (
+        res.observables["steps"]
+        == ref.observables["steps"]
+        > 7 * card.numerics.check_interval_steps
+    )
+    assert np.array_equal(res.state.x, ref.state.x)
+    assert np.array_equal(res.state.v, ref.state.v)
+    assert np.array_equal(res.state.box, ref.state.box)
+    assert np.array_equal(res.history.ft, ref.history.ft)
+    assert res.observables["p_kPa"] == ref.observables["p_kPa"]

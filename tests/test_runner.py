@@ -221,6 +221,55 @@ def test_kill_9_then_resume_gives_the_same_bits(camp, tmp_path):
     assert numbers(rows_of(out / "random_small")) == numbers(rows_of(camp.random_dir))
 
 
+def test_kill_9_mid_stage_resumes_from_the_checkpoint(tmp_path):
+    """checkpoint_interval_s ~ 0: the approach saves itself at every check; kill -9 while it runs,
+    rerun: the stage continues from its file and the results equal those of an uninterrupted
+    run (the interval is execution-only: same task keys)."""
+    (card_path,) = [p for p in write_cards(tmp_path / "cards") if "random" in p.name]
+    slow = card_path.read_text().replace(  # a longer approach (~100 checks): room to kill it
+        "numerics: {density_scaling: 1.0e7}", "numerics: {density_scaling: 1.0e5}"
+    )
+    card_path.write_text(slow)
+    reference = rn.run([(load_card(card_path), str(card_path))], out=tmp_path / "ref", workers=1)
+    assert not reference.failed
+    card_path.write_text(
+        slow.replace(
+            "density_scaling: 1.0e5}", "density_scaling: 1.0e5, checkpoint_interval_s: 1.0e-9}"
+        )
+    )
+    card = load_card(card_path)
+    approach = rn.plan(card)[0]
+    assert approach.key in reference.executed  # the interval does not enter the key
+    out = tmp_path / "results"
+    partial = out / "random_small" / "tasks" / f"{approach.key}.partial.npz"
+    cmd = [sys.executable, "-m", "thermodem.cli", "run", str(card_path), "--out", str(out)]
+    proc = subprocess.Popen(
+        [*cmd, "--workers", "1"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        start_new_session=True,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while not partial.exists():
+            assert proc.poll() is None, proc.stderr.read().decode()
+            assert time.monotonic() < deadline, "no checkpoint after 60 s"
+            time.sleep(0.005)
+        os.killpg(proc.pid, signal.SIGKILL)  # the run and its worker, mid-approach
+        proc.wait(10)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert partial.exists()
+    assert not (out / "random_small" / "tasks" / f"{approach.key}.json").exists()
+    outcome = rn.run([(card, str(card_path))], out=out, workers=1)
+    assert approach.key in outcome.executed and not outcome.failed
+    assert not partial.exists() and not list(out.rglob("*.tmp"))
+    assert numbers(rows_of(out / "random_small")) == numbers(
+        rows_of(tmp_path / "ref" / "random_small")
+    )
+
+
 # ------------------------------------------------------------------------------ refusing to run
 def test_second_concurrent_run_exits_2(camp, tmp_path):
     root = camp.copy(tmp_path / "results")

@@ -370,6 +370,12 @@ class NumericsCard(_Card):
     threads: int | None = Field(
         None, ge=1, description="Numba threads (>= 1); null = all available cores."
     )
+    checkpoint_interval_s: float = Field(
+        60.0,
+        ge=0,
+        description="A compression stage run by `thermodem run` saves itself this often [s of "
+        "wall time] and an interrupted run resumes it from there, bit for bit; 0 = never.",
+    )
 
 
 class OutputCard(_Card):

@@ -165,6 +165,7 @@ def task_key(spec: dict[str, Any]) -> str:
 def _numerics_spec(card: ExperimentCard) -> dict[str, Any]:
     num = card.numerics.model_dump(mode="json")
     num.pop("threads", None)  # execution only: same bits on any thread count
+    num.pop("checkpoint_interval_s", None)  # execution only: a resumed stage gives the same bits
     return num
 
 
@@ -446,13 +447,24 @@ def _execute(payload: dict[str, Any], progress_queue: Any) -> dict[str, Any]:
     p_ref = None
     from thermodem.protocol import compress as cp
 
+    ckpt = None
+    if payload.get("checkpoint") and card.numerics.checkpoint_interval_s > 0:
+        from thermodem import __version__
+        from thermodem.protocol.api import Checkpoint
+
+        ckpt = Checkpoint(
+            Path(payload["checkpoint"]),
+            f"{payload['key']} thermodem {__version__}",
+            card.numerics.checkpoint_interval_s,
+        )
     if kind == "approach":
-        res = cp.approach(sample, card, progress)
+        res = cp.approach(sample, card, progress, ckpt)
         mu_end = sample.mu_compression
     elif kind == "compress":
         res = cp.compress_stage(
-            payload["state"], payload["history"], payload["p_T_kPa"] * 1e3, sample, card, progress
-        )
+            payload["state"], payload["history"], payload["p_T_kPa"] * 1e3, sample, card, progress,
+            ckpt,
+        )  # fmt: skip
         mu_end = sample.mu_compression
     elif kind == "lattice":
         res = cp.lattice_stage(sample, card, payload["p_T_kPa"] * 1e3)
@@ -477,6 +489,8 @@ def _execute(payload: dict[str, Any], progress_queue: Any) -> dict[str, Any]:
     else:  # pragma: no cover - plan() makes only these kinds
         raise ValueError(f"unknown task kind {kind!r}")
     history, contacts = _contact_table(res.state, res.history, mu_end, card)
+    if ckpt is not None:
+        ckpt.clear()  # the result supersedes it (a loss before the snapshot only costs time)
     return {
         "key": payload["key"],
         "observables": dict(res.observables),
@@ -1162,7 +1176,7 @@ def _run_locked(
     def payload(key: str) -> dict[str, Any]:
         node = nodes[key]
         t = node.task
-        card, _folder = node.cards[0]
+        card, folder0 = node.cards[0]
         n_est = _estimated_particles(_find_sample(card, t.sample))
         pl: dict[str, Any] = {
             "key": key,
@@ -1177,6 +1191,8 @@ def _run_locked(
             # large local tasks share the cores dynamically (see execute_task)
             "share_cores": getattr(executor, "share_cores", False) and n_est >= SMALL_SAMPLE,
         }
+        if isinstance(executor, _LocalExecutor) and t.kind in ("approach", "compress"):
+            pl["checkpoint"] = str(folder0 / "tasks" / f"{key}.partial.npz")  # same filesystem
         if t.parent is not None:
             from thermodem.snapshot import read_snapshot
 

@@ -322,6 +322,45 @@ class Engine:
             "mean_contact_force": fsum / ncont if ncont else 0.0,
         }
 
+    # ----------------------------------------------------------------- checkpoints
+    _ARRAYS = ("F", "T", "edot", "ptr", "pi", "pj", "ft", "pf", "pkn", "x_ref", "box_ref", "r_ref")
+    _SCALARS = ("dt", "omega0", "steps", "rebuilds", "cutoff")
+
+    def checkpoint(self) -> dict[str, np.ndarray]:
+        """Everything the next step depends on, as arrays (for ``np.savez``): the state, the
+        neighbour list with its reference positions, forces, tangential history, time step.
+        `Engine.restore` continues from it bit for bit."""
+        s = self.state
+        out = {f"engine_{k}": np.array(getattr(self, k)) for k in self._ARRAYS + self._SCALARS}
+        for k in ("x", "v", "omega", "radius", "radius0", "box"):
+            out[f"state_{k}"] = getattr(s, k).copy()
+        out["state_scalars"] = np.array([s.time, s.step, s.density_scale])
+        return out
+
+    @classmethod
+    def restore(cls, data, material, mu: float, damping: Damping | None = None, **kwargs) -> Engine:
+        """The engine of a `checkpoint` (``data``: that dict or an ``np.load`` of it)."""
+        t, step, scale = (float(v) for v in data["state_scalars"])
+        st = State(
+            x=data["state_x"], radius0=data["state_radius0"], box=data["state_box"],
+            material=material, density_scale=scale, v=data["state_v"],
+            omega=data["state_omega"], radius=data["state_radius"], time=t, step=int(step),
+        )  # fmt: skip
+        eng = cls(st, None, mu=mu, damping=damping, **kwargs)
+        for k in cls._ARRAYS:
+            setattr(eng, k, np.array(data[f"engine_{k}"]))
+        for k in cls._SCALARS:
+            v = data[f"engine_{k}"].item()
+            setattr(eng, k, int(v) if k in ("steps", "rebuilds") else float(v))
+        eng.state.box[:] = data["state_box"]  # the State wrapped x; restore exact arrays
+        eng.state.x[:] = data["state_x"]
+        eng.nblock = nb.block_count(eng.pj.shape[0])
+        eng.bp, eng.bk, eng.bs, eng.jslot, eng.rptr, eng.rslot = nb.block_layout(
+            st.n, eng.ptr, eng.pj, eng.nblock
+        )
+        eng.buf = np.zeros((max(int(eng.bs[-1]), 1), 6))
+        return eng
+
     def history(self) -> ContactHistory:
         """The pairs in contact with their stored tangential force (for snapshots)."""
         if not self.frictional:

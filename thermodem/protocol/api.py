@@ -6,9 +6,13 @@ runner can key it by a hash of exactly those inputs, snapshot its output, and re
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from thermodem.dem.state import ContactHistory, State
 
@@ -27,3 +31,40 @@ class StageResult:
     extra: dict[str, Any] = field(
         default_factory=dict
     )  # e.g. stress tensor, contact table for the snapshot
+
+
+@dataclass
+class Checkpoint:
+    """Where a long stage saves itself, and how often (wall seconds): an interrupted stage
+    resumes from its last save bit for bit. One ``.npz`` written atomically (temporary file +
+    ``os.replace``), tagged with the task key and the code version; a file with other tags is
+    ignored."""
+
+    path: Path
+    tag: str
+    interval_s: float = 60.0
+
+    def load(self) -> dict[str, np.ndarray] | None:
+        if not self.path.exists():
+            return None
+        try:
+            with np.load(self.path) as z:
+                data = {k: z[k] for k in z.files}
+        except (OSError, ValueError, EOFError):
+            return None  # a torn or foreign file: start the stage afresh
+        return data if str(data.get("tag", "")) == self.tag else None
+
+    def save(self, arrays: dict[str, np.ndarray]) -> None:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = self.path.with_name(self.path.name + f".{os.getpid()}.tmp")
+        with open(tmp, "wb") as fh:
+            np.savez(fh, tag=np.array(self.tag), **arrays)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, self.path)
+
+    def clear(self) -> None:
+        """Remove the checkpoint and any temporary file a killed save left beside it."""
+        self.path.unlink(missing_ok=True)
+        for tmp in self.path.parent.glob(self.path.name + ".*.tmp"):
+            tmp.unlink(missing_ok=True)

@@ -20,7 +20,7 @@ import numpy as np
 
 from thermodem.dem.engine import Damping, Engine, EngineError
 from thermodem.dem.state import ContactHistory, State
-from thermodem.protocol.api import Progress, StageResult
+from thermodem.protocol.api import Checkpoint, Progress, StageResult
 
 if TYPE_CHECKING:
     from thermodem.card import ExperimentCard, SampleCard
@@ -129,28 +129,53 @@ def compress_to(
     stage: str,
     progress: Progress | None = None,
     tolerance_factor: float = 1.0,
+    checkpoint: Checkpoint | None = None,
 ) -> tuple[StageResult, Engine]:
     """Servo the cell to the isotropic stress ``p_target`` [Pa] and hold it until equilibrium:
     |p - p_target|/p_target, the unbalanced-force ratio and the kinetic/elastic energy ratio all
-    under the card's tolerances for ``consecutive_checks`` checks in a row."""
+    under the card's tolerances for ``consecutive_checks`` checks in a row. With ``checkpoint``
+    the stage saves itself every ``checkpoint.interval_s`` and continues from a saved file."""
     comp = card.compression
     num = card.numerics
     t0 = time.perf_counter()
-    eng = engine_for(state, history, mu, card, damping_of(comp.damping))
+    saved = checkpoint.load() if checkpoint is not None else None
+    ok_streak = 0
+    best = None
+    last = None
+    i_max = 0.0  # largest inertial number I = eps_dot d sqrt(rho s / p) once the load is carried
+    elapsed = 0.0  # wall time of earlier sessions of this stage
+    if saved is None:
+        eng = engine_for(state, history, mu, card, damping_of(comp.damping))
+        steps0 = eng.steps
+    else:
+        eng = Engine.restore(
+            saved, state.material, mu, damping_of(comp.damping),
+            skin=num.skin_diameters * 2 * float(np.mean(state.radius0)),
+            dt_factor=num.timestep_factor, threads=num.threads,
+        )  # fmt: skip
+        ok_streak, steps0 = int(saved["loop_ints"][0]), int(saved["loop_ints"][1])
+        i_max, elapsed = float(saved["loop_floats"][0]), float(saved["loop_floats"][1])
+        if saved["loop_last"].size:
+            last = (float(saved["loop_last"][0]), float(saved["loop_last"][1]))
+    state = eng.state
+    saved_at = time.perf_counter()
     cap = max_strain_rate * num.strain_rate_multiplier
     radius = float(np.mean(state.radius0))
     d_est = expected_overlap(p_target, radius, state.material.M)
     n_check = num.check_interval_steps
-    ok_streak = 0
-    steps0 = eng.steps
-    best = None
-    last = None
-    i_max = (
-        0.0  # largest inertial number I = eps_dot d sqrt(rho s / p) once the packing carries load
-    )
     rho_s = state.material.density * state.density_scale
     diameter = 2.0 * radius
     while True:
+        if checkpoint is not None and time.perf_counter() - saved_at >= checkpoint.interval_s:
+            checkpoint.save(
+                {
+                    **eng.checkpoint(),
+                    "loop_ints": np.array([ok_streak, steps0]),
+                    "loop_floats": np.array([i_max, elapsed + time.perf_counter() - t0]),
+                    "loop_last": np.array(last if last is not None else []),
+                }
+            )
+            saved_at = time.perf_counter()
         m = eng.measure()
         p = m["p"]
         err = p_target - p
@@ -217,7 +242,7 @@ def compress_to(
     obs.update(
         stage_target_kPa=p_target / 1e3,
         steps=eng.steps - steps0,
-        wall_s=time.perf_counter() - t0,
+        wall_s=elapsed + time.perf_counter() - t0,
         dt_s=eng.dt,
         mu=mu,
         stress_error=abs(best["p"] - p_target) / p_target,
@@ -249,7 +274,12 @@ def compress_chain(
         yield p, res
 
 
-def approach(sample: SampleCard, card: ExperimentCard, progress: Progress | None = None):
+def approach(
+    sample: SampleCard,
+    card: ExperimentCard,
+    progress: Progress | None = None,
+    checkpoint: Checkpoint | None = None,
+):
     """From the random gas to the approach stress (1 kPa in the paper) at the approach rate."""
     comp = card.compression
     res, _ = compress_to(
@@ -262,6 +292,7 @@ def approach(sample: SampleCard, card: ExperimentCard, progress: Progress | None
         f"{sample.name}: approach",
         progress,
         tolerance_factor=comp.approach_tolerance_factor,
+        checkpoint=checkpoint,
     )
     return res
 
@@ -273,6 +304,7 @@ def compress_stage(
     sample: SampleCard,
     card: ExperimentCard,
     progress: Progress | None = None,
+    checkpoint: Checkpoint | None = None,
 ) -> StageResult:
     """One p_T stage from the previous stage's state. A fresh engine per stage, so a stage run
     from a snapshot gives the same bits as one run straight through."""
@@ -285,5 +317,6 @@ def compress_stage(
         card.compression.max_strain_rate_per_s,
         f"{sample.name}: {p_T / 1e3:g} kPa",
         progress,
+        checkpoint=checkpoint,
     )
     return res
