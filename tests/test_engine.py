@@ -206,3 +206,11 @@ def test_frictionless_kernel_has_no_history(dense_frictionless):
     assert not np.any(eng.ft)
     assert np.array_equal(st.omega, omega0)  # no torques at mu = 0
     assert len(eng.history()) == 0
+
+
+def test_state_wraps_into_the_half_open_cell():
+    """(-tiny) % L rounds to L in floating point: the State must still hold x in [0, L)."""
+    st = State(x=np.array([[-1e-20, 0.5, 1.0], [0.3, -0.25, 2.5]]), radius0=np.full(2, 0.1),
+               box=np.ones(3))  # fmt: skip
+    assert np.all((st.x >= 0.0) & (st.x < 1.0))
+    assert st.x[0, 0] == 0.0 and st.x[0, 2] == 0.0 and st.x[1, 1] == 0.75 and st.x[1, 2] == 0.5

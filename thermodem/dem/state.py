@@ -67,6 +67,7 @@ class State:
         self.omega = np.ascontiguousarray(self.omega, dtype=np.float64)
         self.radius = np.ascontiguousarray(self.radius, dtype=np.float64)
         self.x %= self.box  # wrap into the primary cell
+        self.x[self.x >= self.box] = 0.0  # x = -tiny gives (-tiny) % L == L: that is 0
 
     @property
     def n(self) -> int:
