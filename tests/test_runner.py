@@ -177,39 +177,39 @@ def test_editing_one_dT_reruns_only_that_branch(camp, tmp_path):
     assert fix0["difference_percent"] is None and fix0["dp_analytical_kPa"] == 0.0
 
 
+def run_until(card_path: Path, out: Path, path: Path, poll_s: float) -> subprocess.Popen:
+    """Start ``thermodem run`` (one worker, its own process group) and return once ``path``
+    exists; the caller kills it. A run that ends first, or 60 s without ``path``, fails."""
+    cmd = [sys.executable, "-m", "thermodem.cli", "run", str(card_path), "--out", str(out)]
+    proc = subprocess.Popen(
+        [*cmd, "--workers", "1"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        start_new_session=True,
+    )
+    deadline = time.monotonic() + 60
+    while not path.exists():
+        if proc.poll() is not None or time.monotonic() > deadline:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGKILL)
+            pytest.fail(f"{path.name} never appeared: {proc.stderr.read().decode()[-2000:]}")
+        time.sleep(poll_s)
+    return proc
+
+
 def test_kill_9_then_resume_gives_the_same_bits(camp, tmp_path):
     (card_path,) = [p for p in write_cards(tmp_path / "cards") if "random" in p.name]
     card = load_card(card_path)
     approach = rn.plan(card)[0]
     out = tmp_path / "results"
     record = out / "random_small" / "tasks" / f"{approach.key}.json"
-    cmd = [
-        sys.executable,
-        "-m",
-        "thermodem.cli",
-        "run",
-        str(card_path),
-        "--out",
-        str(out),
-        "--workers",
-        "1",
-    ]
-    proc = subprocess.Popen(
-        cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True
-    )
-    try:
-        deadline = time.monotonic() + 60
-        while not record.exists():
-            assert proc.poll() is None, proc.stderr.read().decode()
-            assert time.monotonic() < deadline, "no approach snapshot after 60 s"
-            time.sleep(0.02)
-        os.kill(proc.pid, signal.SIGKILL)  # the run, mid-way through the 10 kPa stage
-        proc.wait(10)
-        assert proc.returncode == -signal.SIGKILL
-        time.sleep(1.0)  # the worker's watchdog ends the orphaned worker
-    finally:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(proc.pid, signal.SIGKILL)  # whatever might be left of that run
+    proc = run_until(card_path, out, record, poll_s=0.02)
+    os.kill(proc.pid, signal.SIGKILL)  # the run, mid-way through the 10 kPa stage
+    proc.wait(10)
+    assert proc.returncode == -signal.SIGKILL
+    time.sleep(1.0)  # the worker's watchdog ends the orphaned worker
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(proc.pid, signal.SIGKILL)  # whatever might be left of that run
     stage = rn.plan(card)[1]
     assert not (out / "random_small" / "tasks" / f"{stage.key}.json").exists()
     for p in (out / "random_small" / "tasks").glob("*.json"):
@@ -242,24 +242,9 @@ def test_kill_9_mid_stage_resumes_from_the_checkpoint(tmp_path):
     assert approach.key in reference.executed  # the interval does not enter the key
     out = tmp_path / "results"
     partial = out / "random_small" / "tasks" / f"{approach.key}.partial.npz"
-    cmd = [sys.executable, "-m", "thermodem.cli", "run", str(card_path), "--out", str(out)]
-    proc = subprocess.Popen(
-        [*cmd, "--workers", "1"],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        start_new_session=True,
-    )
-    try:
-        deadline = time.monotonic() + 60
-        while not partial.exists():
-            assert proc.poll() is None, proc.stderr.read().decode()
-            assert time.monotonic() < deadline, "no checkpoint after 60 s"
-            time.sleep(0.005)
-        os.killpg(proc.pid, signal.SIGKILL)  # the run and its worker, mid-approach
-        proc.wait(10)
-    finally:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(proc.pid, signal.SIGKILL)
+    proc = run_until(card_path, out, partial, poll_s=0.005)
+    os.killpg(proc.pid, signal.SIGKILL)  # the run and its worker, mid-approach
+    proc.wait(10)
     assert partial.exists()
     assert not (out / "random_small" / "tasks" / f"{approach.key}.json").exists()
     outcome = rn.run([(card, str(card_path))], out=out, workers=1)
