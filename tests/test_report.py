@@ -4,6 +4,7 @@ marked; FCC and SC Fix reproduce Table 3."""
 from __future__ import annotations
 
 import csv
+import io
 import json
 
 import pytest
@@ -154,3 +155,28 @@ def test_sample_names_map_to_the_papers_rows():
     assert [
         report.paper_name(n) for n in ("Dense", "MEDIUM", "loose", "FCC", "sc", "random400")
     ] == ["dense", "medium", "loose", "fcc", "sc", None]
+
+
+def test_realisations_of_a_cell_are_reported_as_mean_and_sd():
+    """'dense', 'dense.b' and 'Dense-c' (another folder) are three realisations of Dense: the
+    Table 5 cell is their mean ± sample standard deviation, the CSV carries sd and n; a cell with
+    one realisation keeps its plain value."""
+    base = {"stage": "heat", "p_T_target_kPa": 100.0, "dT_K": 10.0, "mode": "fix"}
+    rows = [
+        {**base, "sample": "dense", "difference_percent": 4.0, "source": "a"},
+        {**base, "sample": "dense.b", "difference_percent": 5.0, "source": "a"},
+        {**base, "sample": "Dense-c", "difference_percent": 6.5, "source": "b"},
+        {**base, "sample": "medium", "difference_percent": 3.0, "source": "a"},
+        {**base, "sample": "denser", "difference_percent": 9.0, "source": "a"},  # not Dense
+    ]
+    t5 = {t.name: t for t in report.build_tables(rows)}["table5"]
+    cells = {labels: c for labels, cs in t5.rows for c in cs if c.ours is not None}
+    dense, medium = cells[("Dense", "10")], cells[("Medium", "10")]
+    assert dense.n == 3 and dense.ours == pytest.approx(5.1666666666666667, rel=1e-15)
+    assert dense.sd == pytest.approx(1.2583057392117916, rel=1e-15)
+    assert dense.text() == "5.17 ± 1.26% | 4.5%" and dense.source == "a, b"
+    assert medium.n == 1 and medium.sd is None and medium.text() == "3.00% | 3.6%"
+    assert len(cells) == 2  # 'denser' is no paper row
+    csv_rows = list(csv.DictReader(io.StringIO(report.tables_csv(t5))))
+    d = next(r for r in csv_rows if r["Packing"] == "Dense" and r["ΔT"] == "10" and r["ours"])
+    assert float(d["ours_sd"]) == pytest.approx(dense.sd) and d["n"] == "3"

@@ -19,6 +19,7 @@ import json
 import math
 import os
 import secrets
+import statistics
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -51,8 +52,11 @@ MISSING = "—"
 
 
 def paper_name(sample: str) -> str | None:
-    """The paper's row of a sample name (fcc, sc, dense, medium, loose), or None."""
+    """The paper's row of a sample name (fcc, sc, dense, medium, loose; any case), or None. A
+    suffix after '.', '-' or '_' names another realisation of the same row: 'dense.b' is Dense."""
     key = sample.strip().lower()
+    for sep in ".-_":
+        key = key.split(sep, 1)[0]
     return key if key in PAPER_ROWS else None
 
 
@@ -137,19 +141,34 @@ def load_rows(folders: Iterable[Path]) -> list[dict[str, Any]]:
 
 @dataclass
 class Cell:
-    ours: float | None
+    ours: float | None  # the mean over n realisations
     paper: float | None
     digits: int = 1
     paper_digits: int = 1
     suffix: str = ""
     source: str = ""
+    sd: float | None = None  # standard deviation over the realisations (n > 1)
+    n: int = 1
 
     @property
     def missing(self) -> bool:
         return self.ours is None
 
     def text(self, sep: str = " | ") -> str:
-        return f"{_fmt(self.ours, self.digits, self.suffix)}{sep}{_fmt(self.paper, self.paper_digits, self.suffix)}"
+        ours = _fmt(self.ours, self.digits, self.suffix)
+        if self.sd is not None and self.ours is not None:
+            ours = f"{_fmt(self.ours, self.digits)} ± {_fmt(self.sd, self.digits, self.suffix)}"
+        return f"{ours}{sep}{_fmt(self.paper, self.paper_digits, self.suffix)}"
+
+
+def _cell(r: dict[str, Any] | None, col: str, paper: Any, **fmt: Any) -> Cell:
+    """The cell of summary row ``r`` (an `_index` row: a mean if n > 1) for column ``col``."""
+    if r is None:
+        return Cell(None, paper, **fmt)
+    return Cell(
+        _num(r.get(col)), paper, source=r.get("source", ""), sd=_num(r.get(f"{col}_sd")),
+        n=int(r.get("n", 1)), **fmt,
+    )  # fmt: skip
 
 
 @dataclass
@@ -170,17 +189,36 @@ class PaperTable:
         return sum(len(cells) for _, cells in self.rows)
 
 
+ENSEMBLE_COLUMNS = ("p_kPa", "e", "Z", "difference_percent")
+
+
 def _index(rows: list[dict[str, Any]]) -> dict[tuple, dict[str, Any]]:
-    """(paper row, stage kind, p_T target, dT, mode) -> first summary row found."""
-    idx: dict[tuple, dict[str, Any]] = {}
+    """(paper row, stage kind, p_T target, dT, mode) -> the summary row; several realisations of
+    one cell (other seeds: other folders, or samples 'dense.b', ...) -> one row holding their
+    mean in ENSEMBLE_COLUMNS, with ``<col>_sd`` (sample standard deviation) and ``n``."""
+    groups: dict[tuple, list[dict[str, Any]]] = {}
     for r in rows:
         name = paper_name(str(r.get("sample", "")))
         if name is None:
             continue
         stage = "heat" if r.get("stage") == "heat" else "state"
         key = (name, stage, _num(r.get("p_T_target_kPa")), _num(r.get("dT_K")), r.get("mode"))
-        idx.setdefault(key, r)
-    return idx
+        groups.setdefault(key, []).append(r)
+    return {k: _combine(v) for k, v in groups.items()}
+
+
+def _combine(rs: list[dict[str, Any]]) -> dict[str, Any]:
+    out = dict(rs[0])
+    out["n"] = len(rs)
+    if len(rs) == 1:
+        return out
+    out["source"] = ", ".join(sorted({str(r.get("source", "")) for r in rs}))
+    for col in ENSEMBLE_COLUMNS:
+        vals = [v for v in (_num(r.get(col)) for r in rs) if v is not None]
+        if vals:
+            out[col] = statistics.fmean(vals)
+            out[f"{col}_sd"] = statistics.stdev(vals) if len(vals) > 1 else None
+    return out
 
 
 def _glass_M_alpha() -> tuple[float, float]:
@@ -228,12 +266,7 @@ def build_tables(rows: list[dict[str, Any]]) -> list[PaperTable]:
                 else:
                     r = idx.get((pk, "heat", float(p), float(dT), "fix"))
                 cells.append(
-                    Cell(
-                        _num(r.get("p_kPa")) if r else None,
-                        _paper_value("table3_dem_p_kPa", pk, p, dT),
-                        digits=2,
-                        source=r.get("source", "") if r else "",
-                    )
+                    _cell(r, "p_kPa", _paper_value("table3_dem_p_kPa", pk, p, dT), digits=2)
                 )
             t3.rows.append(((pk.upper(), str(dT)), cells))
     tables.append(t3)
@@ -247,15 +280,7 @@ def build_tables(rows: list[dict[str, Any]]) -> list[PaperTable]:
             for p in PAPER_P_T:
                 r = idx.get((pk, "state", float(p), None, None))
                 ref = _paper_value("table4_random_state", pk, p, None)
-                cells.append(
-                    Cell(
-                        _num(r.get(col)) if r else None,
-                        ref.get(q) if ref else None,
-                        digits=d,
-                        paper_digits=d,
-                        source=r.get("source", "") if r else "",
-                    )
-                )
+                cells.append(_cell(r, col, ref.get(q) if ref else None, digits=d, paper_digits=d))
             t4.rows.append(((pk.capitalize(), q), cells))
     tables.append(t4)
 
@@ -281,14 +306,11 @@ def build_tables(rows: list[dict[str, Any]]) -> list[PaperTable]:
                 for p in PAPER_P_T:
                     r = idx.get((pk, "heat", float(p), float(dT), mode))
                     cells.append(
-                        Cell(
-                            _num(r.get("difference_percent")) if r else None,
-                            _paper_value(table, pk, p, dT),
-                            digits=2,
+                        _cell(
+                            r, "difference_percent", _paper_value(table, pk, p, dT), digits=2,
                             suffix="%",
-                            source=r.get("source", "") if r else "",
                         )
-                    )
+                    )  # fmt: skip
                 t.rows.append(((pk.capitalize(), str(dT)), cells))
         tables.append(t)
     return tables
@@ -311,6 +333,15 @@ def tables_markdown(tables: list[PaperTable], rows: list[dict[str, Any]]) -> str
         "Each cell: ours | paper. — : not computed yet (no results for that cell).",
         "",
     ]
+    ns = sorted({c.n for t in tables for _, cells in t.rows for c in cells if c.sd is not None})
+    if ns:
+        out += [
+            (
+                "ours = mean ± standard deviation over the realisations of a cell (other seeds, same "
+                f"protocol; n = {', '.join(map(str, ns))}) where there are several."
+            ),
+            "",
+        ]
     for t in tables:
         out.append(f"## {t.title}")
         out.append("")
@@ -354,7 +385,8 @@ def _atomic_write(path: Path, data: bytes) -> None:
 def tables_csv(t: PaperTable) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow([*(c.split(" [")[0] for c in t.label_columns), "p_T_kPa", "ours", "paper", "source"])
+    labels_head = [c.split(" [")[0] for c in t.label_columns]
+    w.writerow([*labels_head, "p_T_kPa", "ours", "paper", "source", "ours_sd", "n"])
     for labels, cells in t.rows:
         for p, c in zip(t.p_T, cells, strict=True):
             w.writerow(
@@ -364,6 +396,8 @@ def tables_csv(t: PaperTable) -> str:
                     "" if c.ours is None else repr(c.ours),
                     "" if c.paper is None else repr(c.paper),
                     c.source,
+                    "" if c.sd is None else repr(c.sd),
+                    "" if c.ours is None else c.n,
                 ]
             )
     return buf.getvalue()
