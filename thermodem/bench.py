@@ -64,7 +64,7 @@ def standard_state(path: Path = STANDARD, log=print):
         st, hist, _, _ = read_snapshot(path)
         from thermodem.packing import spatial_order
 
-        order = spatial_order(st.x, st.box, 2.0 * float(st.radius.max()))  # as random_packing
+        order = spatial_order(st)  # as random_packing
         return st.reordered(order), hist.reordered(order)
     from thermodem.protocol.compress import compress_chain
 

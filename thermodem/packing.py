@@ -313,12 +313,14 @@ def _rsa_fill(
     return n_placed, k, n_live
 
 
-def spatial_order(x: np.ndarray, box: np.ndarray, cell: float) -> np.ndarray:
-    """Permutation that puts particles in Morton (Z-curve) order of cells of edge ``cell``:
-    neighbours in space become neighbours in memory, so the pair loop stays in cache and most
-    pairs stay inside one force block (5093 spheres: 7 % faster pair pass, measured)."""
-    nc = np.maximum(1, np.floor(np.asarray(box) / cell)).astype(np.int64)
-    c = np.minimum((np.asarray(x) / box * nc).astype(np.int64), nc - 1)
+def spatial_order(state: State) -> np.ndarray:
+    """Permutation that puts particles in Morton (Z-curve) order of cells of one largest diameter
+    (``state.reordered(order)`` applies it): neighbours in space become neighbours in memory, so
+    the pair loop stays in cache and most pairs stay inside one force block (5093 spheres: 7 %
+    faster pair pass, measured)."""
+    box = state.box
+    nc = np.maximum(1, np.floor(box / (2.0 * float(state.radius.max())))).astype(np.int64)
+    c = np.minimum((state.x / box * nc).astype(np.int64), nc - 1)
     key = np.zeros(c.shape[0], dtype=np.int64)
     for bit in range(20):  # 3 x 20 bits: up to 10^6 cells per axis
         for a in range(3):
@@ -457,4 +459,4 @@ def random_packing(
         used += int(k)
 
     st = State(x=x, radius0=radii, box=np.full(3, side), material=material)
-    return st.reordered(spatial_order(st.x, st.box, 2.0 * rmax))
+    return st.reordered(spatial_order(st))

@@ -39,11 +39,6 @@ def chunks(n: int) -> int:
     return max(1, min(64, n // 256))
 
 
-@njit(cache=True, inline="always")
-def chunk_bounds(c: int, nchunk: int, n: int):
-    return c * n // nchunk, (c + 1) * n // nchunk
-
-
 def minimum_image_array(d: np.ndarray, box: np.ndarray) -> np.ndarray:
     """`minimum_image` over an array of separations (N x 3), with the kernels' exact rule."""
     d = np.asarray(d, dtype=np.float64)

@@ -11,9 +11,9 @@ Deterministic parallelism without a per-pair force array: the pairs (CSR by i) a
 fixed number of *blocks* of consecutive rows (`neighbors.block_layout`; the number depends on the
 list, never on the thread count). A block owns its rows' particles and adds their forces in place;
 a force on a particle owned by a later block goes to that block's private slot, and the slots are
-added after the pass in block order (`integrate.reduce_kick`). Every particle's sum thus has one
+added after the pass in block order (`integrate.particle_pass`). Every particle's sum thus has one
 fixed order, so 1 and N threads give the same bits. With particles in spatial (Morton) order
-(`cell.spatial_order`) most pairs stay inside a block.
+(`packing.spatial_order`) most pairs stay inside a block.
 
 Floating point: ``fastmath`` is limited to contraction (FMA), reciprocal and signed-zero
 freedoms: results are bitwise reproducible on one machine and any thread count; CPUs with and

@@ -133,11 +133,7 @@ class Engine:
             old = (self.ptr, self.pj, self.ft)
         self.ptr, self.pi, self.pj = nb.build_half_list(s.x, s.radius, s.box, self.skin)
         k = self.pj.shape[0]
-        self.nblock = nb.block_count(k)
-        self.bp, self.bk, self.bs, self.jslot, self.rptr, self.rslot = nb.block_layout(
-            s.n, self.ptr, self.pj, self.nblock
-        )
-        self.buf = np.zeros((max(int(self.bs[-1]), 1), 6))
+        self._layout()
         if old is not None:
             self.ft = nb.transfer_history(old[0], old[1], old[2], self.ptr, self.pj)
         else:
@@ -149,6 +145,14 @@ class Engine:
         self.r_ref = s.radius.copy()
         self.cutoff = 2.0 * float(s.radius.max()) + self.skin
         self.rebuilds += 1
+
+    def _layout(self) -> None:
+        """The pair blocks and cross-block slots of the current list (see contact.py)."""
+        self.nblock = nb.block_count(self.pj.shape[0])
+        self.bp, self.bk, self.bs, self.jslot, self.rptr, self.rslot = nb.block_layout(
+            self.state.n, self.ptr, self.pj, self.nblock
+        )
+        self.buf = np.zeros((max(int(self.bs[-1]), 1), 6))
 
     def _skin_budget(self) -> float:
         growth = float(np.max(self.state.radius - self.r_ref))
@@ -352,13 +356,7 @@ class Engine:
         for k in cls._SCALARS:
             v = data[f"engine_{k}"].item()
             setattr(eng, k, int(v) if k in ("steps", "rebuilds") else float(v))
-        eng.state.box[:] = data["state_box"]  # the State wrapped x; restore exact arrays
-        eng.state.x[:] = data["state_x"]
-        eng.nblock = nb.block_count(eng.pj.shape[0])
-        eng.bp, eng.bk, eng.bs, eng.jslot, eng.rptr, eng.rslot = nb.block_layout(
-            st.n, eng.ptr, eng.pj, eng.nblock
-        )
-        eng.buf = np.zeros((max(int(eng.bs[-1]), 1), 6))
+        eng._layout()
         return eng
 
     def history(self) -> ContactHistory:

@@ -1,4 +1,4 @@
-"""Velocity Verlet for translation and rotation, with damping, as two fused particle passes.
+"""Velocity Verlet for translation and rotation, with damping, as one fused particle pass a step.
 
 A step is: pair forces accumulated per particle [contact.pair_forces], then one particle pass
 [``particle_pass``]: the cross-block slots added in a fixed order, the second half kick, and

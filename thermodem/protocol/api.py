@@ -6,7 +6,6 @@ runner can key it by a hash of exactly those inputs, snapshot its output, and re
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,8 +35,7 @@ class StageResult:
 @dataclass
 class Checkpoint:
     """Where a long stage saves itself, and how often (wall seconds): an interrupted stage
-    resumes from its last save bit for bit. One ``.npz`` written atomically (temporary file +
-    ``os.replace``), tagged with the task key and the code version; a file with other tags is
+    resumes from its last save bit for bit. One ``.npz`` written atomically (`_atomic`), tagged with the task key and the code version; a file with other tags is
     ignored."""
 
     path: Path
@@ -55,16 +53,17 @@ class Checkpoint:
         return data if str(data.get("tag", "")) == self.tag else None
 
     def save(self, arrays: dict[str, np.ndarray]) -> None:
+        from thermodem._atomic import atomic_write
+
+        def write(tmp: str) -> None:
+            with open(tmp, "wb") as fh:
+                np.savez(fh, tag=np.array(self.tag), **arrays)
+
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = self.path.with_name(self.path.name + f".{os.getpid()}.tmp")
-        with open(tmp, "wb") as fh:
-            np.savez(fh, tag=np.array(self.tag), **arrays)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, self.path)
+        atomic_write(self.path, write)
 
     def clear(self) -> None:
         """Remove the checkpoint and any temporary file a killed save left beside it."""
         self.path.unlink(missing_ok=True)
-        for tmp in self.path.parent.glob(self.path.name + ".*.tmp"):
+        for tmp in self.path.parent.glob(f".{self.path.name}.*.tmp"):
             tmp.unlink(missing_ok=True)
