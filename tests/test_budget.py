@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from fresh_cli import cli_in_fresh_python
 from typer.testing import CliRunner
 
 from thermodem import budget, packing, theory
@@ -307,17 +306,8 @@ def test_invalid_options_with_from_exit_2(files, args, needle):
 
 def test_predict_from_imports_no_numba(files):
     _, data, _ = files
-    code = (
-        "import sys\n"
-        "from thermodem.cli import app\n"
-        "try:\n"
-        f"    app(['predict', '--from', {str(data)!r}, '--dT', '10', '--json'])\n"
-        "except SystemExit as e:\n"
-        "    assert not e.code, e.code\n"
-        "print('HEAVY', sorted(m for m in ('numba', 'llvmlite') if m in sys.modules))\n"
-    )
-    res = subprocess.run(
-        [sys.executable, "-c", code], check=False, capture_output=True, text=True, timeout=120
+    res = cli_in_fresh_python(
+        ["predict", "--from", str(data), "--dT", "10", "--json"], ("numba", "llvmlite"), 120
     )
     assert res.returncode == 0, res.stderr
     assert "HEAVY []" in res.stdout

@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import pytest
+from fresh_cli import cli_in_fresh_python
 from typer.testing import CliRunner
 
 from thermodem import theory as th
@@ -151,17 +150,8 @@ def test_help_states_units():
 
 
 def test_predict_imports_neither_numba_nor_h5py():
-    code = (
-        "import sys\n"
-        "from thermodem.cli import app\n"
-        "try:\n"
-        "    app(['predict', '--pT', '100', '--dT', '10', '--json'])\n"
-        "except SystemExit as e:\n"
-        "    assert not e.code, e.code\n"
-        "print('HEAVY', sorted(m for m in ('numba', 'h5py', 'llvmlite') if m in sys.modules))\n"
-    )
-    res = subprocess.run(
-        [sys.executable, "-c", code], check=False, capture_output=True, text=True, timeout=60
+    res = cli_in_fresh_python(
+        ["predict", "--pT", "100", "--dT", "10", "--json"], ("numba", "h5py", "llvmlite"), 60
     )
     assert res.returncode == 0, res.stderr
     assert '"p_kPa": 221.34' in res.stdout
