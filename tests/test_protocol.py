@@ -199,3 +199,64 @@ def test_interrupted_stage_resumes_from_its_checkpoint_bit_for_bit(dense_frictio
     assert np.array_equal(res.state.box, ref.state.box)
     assert np.array_equal(res.history.ft, ref.history.ft)
     assert res.observables["p_kPa"] == ref.observables["p_kPa"]
+
+
+def test_undamped_approach_turns_damping_on_when_p_first_reaches_target(tmp_path):
+    """Section 3.2 as written: the gas is compressed undamped until p first reaches 1 kPa, then
+    damping starts. Until that check the run equals one with no damping at all, bit for bit;
+    after it they part. Interrupted in the undamped phase, it resumes bit for bit."""
+    from thermodem.protocol.api import Checkpoint
+    from thermodem.protocol.compress import initial_state
+
+    card = small_card(mu=0.1, p_T_kPa=(10.0,))
+    comp = card.compression
+    sample = card.samples[0]
+    nodamp = card.model_copy(
+        update={
+            "compression": comp.model_copy(
+                update={"damping": comp.damping.model_copy(update={"model": "none"})}
+            )
+        }
+    )
+
+    def approach(c, undamped, checkpoint=None, progress=None, max_checks=None):
+        calls = []
+
+        def record(info):
+            calls.append(info["p_kPa"])
+            if progress is not None:
+                progress(info)
+            if max_checks is not None and len(calls) >= max_checks:
+                raise _Stop
+
+        try:
+            res, _ = compress_to(
+                initial_state(sample, c), None, 1e3, sample.mu_compression, c,
+                comp.approach_max_strain_rate_per_s, "a", record,
+                tolerance_factor=comp.approach_tolerance_factor, checkpoint=checkpoint,
+                undamped_until_reached=undamped,
+            )  # fmt: skip
+        except _Stop:
+            return None, calls
+        return res, calls
+
+    ref, p_ref = approach(card, True)
+    n_undamped = ref.observables["undamped_steps"] // card.numerics.check_interval_steps
+    assert 0 < ref.observables["undamped_steps"] < ref.observables["steps"]
+    assert ref.observables["e_when_reached"] > ref.observables["e"]  # the damped hold compacts
+    # the same control with no damping at all: equal up to the check that first sees
+    # p >= 1 kPa, different from the next check on (damping acted in between)
+    _, p_free = approach(nodamp, True, max_checks=n_undamped + 3)
+    first = next(i for i, p in enumerate(p_ref) if p >= 1.0)
+    assert first == n_undamped and p_ref[first - 1] < 1.0
+    assert p_free[: first + 1] == p_ref[: first + 1]
+    assert p_free[first + 1] != p_ref[first + 1]
+    # a checkpoint taken in the undamped phase resumes to the same bits
+    ck = Checkpoint(tmp_path / "a.partial.npz", "a", interval_s=0.0)
+    stopped, _ = approach(card, True, ck, max_checks=max(2, first // 2))
+    assert stopped is None and ck.load() is not None
+    res, _ = approach(card, True, Checkpoint(ck.path, "a", interval_s=1e9))
+    assert res.observables["steps"] == ref.observables["steps"]
+    assert res.observables["undamped_steps"] == ref.observables["undamped_steps"]
+    assert np.array_equal(res.state.x, ref.state.x)
+    assert np.array_equal(res.history.ft, ref.history.ft)

@@ -207,6 +207,13 @@ class CompressionCard(_Card):
     damping: DampingCard = Field(
         default_factory=DampingCard, description="Damping during compression."
     )
+    approach_damping_from: Literal["reached", "start"] = Field(
+        "reached",
+        description="When the approach stage's damping starts: 'reached' (section 3.2 as "
+        "written: the gas is compressed undamped at the approach rate cap until p first "
+        "reaches approach_kPa, then damping is activated while p is held there) or 'start' "
+        "(damped from the first step).",
+    )
     servo_gain: float = Field(
         0.3, gt=0, le=1, description="Servo gain of the strain-rate controller [-], in (0, 1]."
     )

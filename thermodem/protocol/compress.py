@@ -130,16 +130,22 @@ def compress_to(
     progress: Progress | None = None,
     tolerance_factor: float = 1.0,
     checkpoint: Checkpoint | None = None,
+    undamped_until_reached: bool = False,
 ) -> tuple[StageResult, Engine]:
     """Servo the cell to the isotropic stress ``p_target`` [Pa] and hold it until equilibrium:
     |p - p_target|/p_target, the unbalanced-force ratio and the kinetic/elastic energy ratio all
-    under the card's tolerances for ``consecutive_checks`` checks in a row. With ``checkpoint``
-    the stage saves itself every ``checkpoint.interval_s`` and continues from a saved file."""
+    under the card's tolerances for ``consecutive_checks`` checks in a row. With
+    ``undamped_until_reached`` the cell is first compressed at the rate cap with no damping
+    until p first reaches ``p_target``, and the card's damping starts then (section 3.2). With
+    ``checkpoint`` the stage saves itself every ``checkpoint.interval_s`` and continues from a
+    saved file."""
     comp = card.compression
     num = card.numerics
     t0 = time.perf_counter()
     saved = checkpoint.load() if checkpoint is not None else None
     ok_streak = 0
+    reached = not undamped_until_reached
+    reached_at = None  # (steps, e) when the undamped compression first reached p_target
     best = None
     last = None
     i_max = 0.0  # largest inertial number I = eps_dot d sqrt(rho s / p) once the load is carried
@@ -154,9 +160,15 @@ def compress_to(
             dt_factor=num.timestep_factor, threads=num.threads,
         )  # fmt: skip
         ok_streak, steps0 = int(saved["loop_ints"][0]), int(saved["loop_ints"][1])
+        reached = bool(saved["loop_ints"][2])
+        if saved["loop_reached"].size:
+            reached_at = (int(saved["loop_reached"][0]), float(saved["loop_reached"][1]))
         i_max, elapsed = float(saved["loop_floats"][0]), float(saved["loop_floats"][1])
         if saved["loop_last"].size:
             last = (float(saved["loop_last"][0]), float(saved["loop_last"][1]))
+    damped = eng.damping
+    if not reached:
+        eng.damping = Damping("none", 0.0)
     state = eng.state
     saved_at = time.perf_counter()
     cap = max_strain_rate * num.strain_rate_multiplier
@@ -170,7 +182,8 @@ def compress_to(
             checkpoint.save(
                 {
                     **eng.checkpoint(),
-                    "loop_ints": np.array([ok_streak, steps0]),
+                    "loop_ints": np.array([ok_streak, steps0, int(reached)]),
+                    "loop_reached": np.array(reached_at if reached_at is not None else []),
                     "loop_floats": np.array([i_max, elapsed + time.perf_counter() - t0]),
                     "loop_last": np.array(last if last is not None else []),
                 }
@@ -178,6 +191,10 @@ def compress_to(
             saved_at = time.perf_counter()
         m = eng.measure()
         p = m["p"]
+        if not reached and p >= p_target:
+            reached = True
+            reached_at = (eng.steps - steps0, m["void_ratio"])
+            eng.damping = damped  # damping is activated while p is held (section 3.2)
         err = p_target - p
         rel = abs(err) / p_target
         ke_ratio = (
@@ -186,7 +203,8 @@ def compress_to(
             else math.inf
         )
         good = (
-            rel < comp.stress_tolerance * tolerance_factor
+            reached
+            and rel < comp.stress_tolerance * tolerance_factor
             and m["unbalanced_force_ratio"] < comp.unbalanced_force_tolerance * tolerance_factor
             and ke_ratio < comp.kinetic_energy_ratio_tolerance * tolerance_factor
         )
@@ -226,8 +244,9 @@ def compress_to(
             k_sec = (p - last[0]) / last[1]
             k = min(k, max(k_sec, 0.2 * k))
         # Below 10 % of the target the packing is a gas or barely jammed: its instantaneous
-        # collision stiffness says nothing about the strain still needed, so the cap drives.
-        if k > 0.0 and p > 0.1 * p_target:
+        # collision stiffness says nothing about the strain still needed, so the cap drives;
+        # so it does until p first reaches the target in an undamped approach.
+        if reached and k > 0.0 and p > 0.1 * p_target:
             rate = comp.servo_gain * err / k / (n_check * dt)
         else:
             rate = cap
@@ -250,6 +269,9 @@ def compress_to(
         rebuilds=eng.rebuilds,
         method="servo",
     )
+    if undamped_until_reached:
+        obs["undamped_steps"] = reached_at[0]
+        obs["e_when_reached"] = reached_at[1]
     if eng.warnings:
         obs["warnings"] = "; ".join(eng.warnings)
     return StageResult(state, eng.history(), obs), eng
@@ -293,6 +315,7 @@ def approach(
         progress,
         tolerance_factor=comp.approach_tolerance_factor,
         checkpoint=checkpoint,
+        undamped_until_reached=comp.approach_damping_from == "reached",
     )
     return res
 
