@@ -49,7 +49,9 @@ def standard_card():
                     "mu_compression": 0.01,
                 }
             ],
-            "compression": {"p_T_kPa": [1000.0]},
+            # damped from the start, as when the committed standard state was prepared: the
+            # benchmark times the same state across versions
+            "compression": {"p_T_kPa": [1000.0], "approach_damping_from": "start"},
             "heating": {"dT_K": [0.0], "modes": ["fix"]},
             "numerics": {"threads": 1},
         }
