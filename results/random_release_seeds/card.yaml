@@ -81,6 +81,7 @@ compression:
   damping:
     model: local
     coefficient: 0.1
+  approach_damping_from: reached
   servo_gain: 0.3
   stress_tolerance: 0.001
   unbalanced_force_tolerance: 0.001

@@ -33,6 +33,7 @@ compression:
   damping:
     model: local
     coefficient: 0.1
+  approach_damping_from: reached
   servo_gain: 0.3
   stress_tolerance: 0.001
   unbalanced_force_tolerance: 0.001
@@ -64,6 +65,7 @@ numerics:
   skin_diameters: 0.1
   check_interval_steps: 200
   threads: null
+  checkpoint_interval_s: 60.0
 output:
   directory: ''
   snapshots: all
