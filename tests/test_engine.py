@@ -214,3 +214,22 @@ def test_state_wraps_into_the_half_open_cell():
                box=np.ones(3))  # fmt: skip
     assert np.all((st.x >= 0.0) & (st.x < 1.0))
     assert st.x[0, 0] == 0.0 and st.x[0, 2] == 0.0 and st.x[1, 1] == 0.75 and st.x[1, 2] == 0.5
+
+
+def test_local_damping_opposes_the_velocity_of_each_component():
+    """Cundall local damping F - c|F|sign(v) per component, exactly: against the motion where
+    v > 0 or v < 0, nothing where v = 0 (or -0.0); the same on the rotational half kick."""
+    from thermodem.dem.integrate import LOCAL, _kick
+
+    F = np.array([[2.0, -3.0, 5.0], [-4.0, 6.0, -7.0]])
+    v = np.array([[1.0, -1.0, 0.0], [-2.0, 3.0, -0.0]])
+    omega = v[::-1].copy()
+    T = F[::-1].copy()
+    ones = np.ones(2)
+    v1, om1 = v.copy(), omega.copy()
+    for p in range(2):
+        _kick(p, v1, om1, F, T, 0.5, ones, ones, ones, ones, LOCAL, 0.1, 1.0, True)
+    sign = np.sign(v)
+    np.testing.assert_array_equal(v1, v + 0.5 * (F - 0.1 * np.abs(F) * sign))
+    np.testing.assert_array_equal(om1, omega + 0.5 * (T - 0.1 * np.abs(T) * np.sign(omega)))
+    assert v1[0, 2] == 0.0 + 0.5 * 5.0 and v1[1, 2] == 0.5 * -7.0  # v = 0: undamped
