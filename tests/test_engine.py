@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -233,3 +235,26 @@ def test_local_damping_opposes_the_velocity_of_each_component():
     np.testing.assert_array_equal(v1, v + 0.5 * (F - 0.1 * np.abs(F) * sign))
     np.testing.assert_array_equal(om1, omega + 0.5 * (T - 0.1 * np.abs(T) * np.sign(omega)))
     assert v1[0, 2] == 0.0 + 0.5 * 5.0 and v1[1, 2] == 0.5 * -7.0  # v = 0: undamped
+
+
+def test_kernel_cache_is_keyed_by_every_source_file(tmp_path):
+    """Numba revalidates a cached kernel against its own file only; the cache directory is
+    keyed by all sources, so an edit anywhere (here: a helper in another module) moves it."""
+    import shutil
+
+    import numba
+
+    import thermodem
+    from thermodem.dem import source_key
+
+    root = tmp_path / "thermodem"
+    shutil.copytree(
+        Path(thermodem.__file__).parent, root, ignore=shutil.ignore_patterns("__pycache__")
+    )
+    k0 = source_key(root)
+    cell = root / "dem" / "cell.py"
+    cell.write_text(cell.read_text() + "\n# an edit\n")
+    assert source_key(root) != k0
+    ours = os.path.join("thermodem", "numba", source_key(Path(thermodem.__file__).parent))
+    if os.path.join("thermodem", "numba") in numba.config.CACHE_DIR:  # not a user's own dir
+        assert numba.config.CACHE_DIR.endswith(ours)
