@@ -37,16 +37,17 @@ def engine_for(
     damping: Damping | None = None,
 ) -> Engine:
     """An engine for ``state`` with the card's numerics (skin, time-step factor, threads)."""
+    return Engine(state, history, mu=mu, damping=damping, **engine_numerics(state, card))
+
+
+def engine_numerics(state: State, card: ExperimentCard) -> dict:
+    """The card's engine settings for ``state``: skin [m], time-step factor, threads."""
     num = card.numerics
-    return Engine(
-        state,
-        history,
-        mu=mu,
-        damping=damping,
-        skin=num.skin_diameters * 2 * float(np.mean(state.radius0)),
-        dt_factor=num.timestep_factor,
-        threads=num.threads,
-    )
+    return {
+        "skin": num.skin_diameters * 2 * float(np.mean(state.radius0)),
+        "dt_factor": num.timestep_factor,
+        "threads": num.threads,
+    }
 
 
 def damping_of(card_damping) -> Damping:
@@ -155,14 +156,12 @@ def compress_to(
         steps0 = eng.steps
     else:
         eng = Engine.restore(
-            saved, state.material, mu, damping_of(comp.damping),
-            skin=num.skin_diameters * 2 * float(np.mean(state.radius0)),
-            dt_factor=num.timestep_factor, threads=num.threads,
-        )  # fmt: skip
+            saved, state.material, mu, damping_of(comp.damping), **engine_numerics(state, card)
+        )
         ok_streak, steps0 = int(saved["loop_ints"][0]), int(saved["loop_ints"][1])
-        reached = bool(saved["loop_ints"][2])
         if saved["loop_reached"].size:
             reached_at = (int(saved["loop_reached"][0]), float(saved["loop_reached"][1]))
+            reached = True
         i_max, elapsed = float(saved["loop_floats"][0]), float(saved["loop_floats"][1])
         if saved["loop_last"].size:
             last = (float(saved["loop_last"][0]), float(saved["loop_last"][1]))
@@ -182,7 +181,7 @@ def compress_to(
             checkpoint.save(
                 {
                     **eng.checkpoint(),
-                    "loop_ints": np.array([ok_streak, steps0, int(reached)]),
+                    "loop_ints": np.array([ok_streak, steps0]),
                     "loop_reached": np.array(reached_at if reached_at is not None else []),
                     "loop_floats": np.array([i_max, elapsed + time.perf_counter() - t0]),
                     "loop_last": np.array(last if last is not None else []),
