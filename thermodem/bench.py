@@ -17,8 +17,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-
 STANDARD = Path("results") / "bench" / "standard_state.h5"
 
 _JIT_PROBE = """
@@ -110,6 +108,7 @@ def time_engine(state, history, threads: int, steps: int, repeats: int = 3) -> d
         "pairs": int(eng.pi.size),
         "contacts": m["n_contacts"],
         "dt_s": eng.dt,
+        "skin_m": eng.skin,
     }
 
 
@@ -211,9 +210,8 @@ def main(
     script = None
     if lammps or lammps_dir:
         d = lammps_dir or Path("results") / "bench" / "lammps"
-        skin = 0.1 * 2 * float(np.mean(state.radius0))
-        probe = time_engine(state, history, threads[0], 10, repeats=1)
-        script = export_lammps(state, d, probe["dt_s"], steps, skin)
+        probe = time_engine(state, history, threads[0], 10, repeats=1)  # LAMMPS gets its dt, skin
+        script = export_lammps(state, d, probe["dt_s"], steps, probe["skin_m"])
         log(f"LAMMPS data file and input written to {d}")
     configs = [("thermodem", t) for t in threads]
     if lammps and script is not None and (shutil.which("lmp") or shutil.which("lmp_serial")):
