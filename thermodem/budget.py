@@ -99,8 +99,9 @@ def near_pairs(x: np.ndarray, radius: np.ndarray, box: np.ndarray, reach: float 
 
     Linked cells of edge >= reach * 2 R_max (numpy, O(N)); an axis with fewer than 3 cells is one
     cell (every pair along it is then a candidate, so nothing is found twice). The distance is
-    computed as the engine computes it (d - L floor(d/L + 1/2) per axis, then sqrt of the sum of
-    squares in x, y, z order)."""
+    computed as the engine computes it (minimum image per axis, then sqrt of the sum of squares in
+    x, y, z order); the floor form used here (numba-free) and the engine's compare form
+    (`cell.minimum_image`) differ only at |d| = L/2 to rounding, far beyond any contact."""
     x = np.asarray(x, dtype=np.float64)
     r = np.asarray(radius, dtype=np.float64)
     box = np.asarray(box, dtype=np.float64)
@@ -136,7 +137,7 @@ def near_pairs(x: np.ndarray, radius: np.ndarray, box: np.ndarray, reach: float 
     else:
         pi = pj = np.zeros(0, np.int64)
     d = x[pj] - x[pi]
-    d -= box * np.floor(d / box + 0.5)  # minimum image, as thermodem.dem.cell.minimum_image
+    d -= box * np.floor(d / box + 0.5)  # minimum image (see the docstring)
     dist = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2])
     keep = dist < reach * (r[pi] + r[pj]) * (1.0 + 1e-9)
     o = np.lexsort((pj[keep], pi[keep]))

@@ -378,6 +378,7 @@ def _contact_table(state: Any, history: Any, mu: float, card: ExperimentCard):
     tangential history (ft = 0 where there is none, which restarts exactly like no entry)."""
     import numpy as np
 
+    from thermodem.dem.cell import minimum_image_array
     from thermodem.dem.state import ContactHistory
 
     eng = _engine_for(state.copy(), history, mu, card)
@@ -397,7 +398,7 @@ def _contact_table(state: Any, history: Any, mu: float, card: ExperimentCard):
     force = np.zeros((keys.size, 3))
     force[np.searchsorted(keys, ckeys)] = c["force_on_i"]
     d = state.x[j] - state.x[i]
-    d -= state.box * np.floor(d / state.box + 0.5)
+    d = minimum_image_array(d, state.box)  # as the engine
     overlap = state.radius[i] + state.radius[j] - np.sqrt(np.sum(d * d, axis=1))
     extras = {
         "overlap": overlap,

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from thermodem.dem.cell import minimum_image_array
 from thermodem.dem.engine import Engine, EngineError
 from thermodem.dem.state import ContactHistory, State
 from thermodem.protocol.api import Progress, StageResult
@@ -113,7 +114,7 @@ def heat(
                 "release.max_steps or loosen release tolerances"
             )
     d = st.x - x0
-    d -= st.box * np.floor(d / st.box + 0.5)
+    d = minimum_image_array(d, st.box)
     disp = np.sqrt(np.sum(d * d, axis=1))
     obs = observables(m)
     obs.update(
