@@ -105,6 +105,28 @@ def test_static_lattice_virial(kind, z):
     np.testing.assert_allclose(np.diag(m["sigma"]), exact, rtol=1e-9)
 
 
+def test_kinetic_energy_split_by_load_and_motion():
+    """measure() splits the kinetic energy of loaded particles (two or more contacts) into
+    translation (m v^2 / 2) and rotation (I w^2 / 2, I = 2 m R^2 / 5); a rattler is excluded."""
+    d = 2 * R * (1 - 1e-3)
+    st = packing.lattice("sc", 3, R, spacing=d)
+    st.x[0, 0] += 0.4 * R  # particle 0 now touches one neighbour only: a rattler by our count
+    rng = np.random.default_rng(5)
+    st.v[:] = rng.normal(size=st.v.shape) * 1e-3
+    st.omega[:] = rng.normal(size=st.omega.shape) * 1.0
+    eng = Engine(st, mu=0.1)
+    m = eng.measure()
+    nc = m["contacts_per_particle"]
+    assert nc[0] == 1 and np.all(nc[1:] >= 2)
+    mass = st.mass
+    inertia = 0.4 * mass * st.radius**2
+    kt = 0.5 * mass * np.sum(st.v**2, axis=1)
+    kr = 0.5 * inertia * np.sum(st.omega**2, axis=1)
+    assert m["kinetic_energy_loaded_translational"] == pytest.approx(kt[1:].sum(), rel=1e-12)
+    assert m["kinetic_energy_loaded_rotational"] == pytest.approx(kr[1:].sum(), rel=1e-12)
+    assert m["kinetic_energy"] == pytest.approx(kt.sum() + kr.sum(), rel=1e-12)
+
+
 def test_translation_and_relabelling_invariance(dense_frictionless):
     _, res = dense_frictionless
     st = res.state

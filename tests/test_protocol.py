@@ -260,3 +260,39 @@ def test_undamped_approach_turns_damping_on_when_p_first_reaches_target(tmp_path
     assert res.observables["undamped_steps"] == ref.observables["undamped_steps"]
     assert np.array_equal(res.state.x, ref.state.x)
     assert np.array_equal(res.history.ft, ref.history.ft)
+
+
+def test_kinetic_energy_criterion_decides_when_a_stage_stops_not_how_it_moves(dense_frictional):
+    """'translational' and 'total' bound different kinetic energies of the loaded particles: held
+    at 10 kPa after a spin kick, the runs are the same bits check for check until the first
+    stops, and each stops only once its own ratio is under the tolerance."""
+    card, stages = dense_frictional
+    res10 = stages[0][1]
+    runs = {}
+    for which in ("translational", "total"):
+        c = card.model_copy(
+            update={
+                "compression": card.compression.model_copy(
+                    update={
+                        "kinetic_energy_criterion": which,
+                        "kinetic_energy_ratio_tolerance": 1e-6,
+                    }
+                )
+            }
+        )
+        st = res10.state.copy()
+        st.omega[:] = np.random.default_rng(7).normal(size=st.omega.shape) * 3.0
+        trace = []
+        res, _ = compress_to(
+            st, res10.history, 10e3, c.samples[0].mu_compression, c,
+            c.compression.max_strain_rate_per_s, "hold", trace.append,
+        )  # fmt: skip
+        tol = c.compression.kinetic_energy_ratio_tolerance
+        assert all(i["ke_ratio"] < tol for i in trace[-c.compression.consecutive_checks :])
+        runs[which] = (res.observables, trace)
+    (o_t, tr_t), (o_a, tr_a) = runs["translational"], runs["total"]
+    assert o_t["steps"] < o_a["steps"]
+    assert o_a["ke_ratio"] < 1e-6 and o_t["ke_ratio_rotational"] > 0.0
+    n = len(tr_t)
+    assert [i["p_kPa"] for i in tr_t] == [i["p_kPa"] for i in tr_a[:n]]
+    assert all(a["ke_ratio"] >= t["ke_ratio"] for t, a in zip(tr_t, tr_a[:n]))

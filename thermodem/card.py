@@ -229,7 +229,18 @@ class CompressionCard(_Card):
         description="Equilibrium: mean unbalanced force / mean contact force below this [-].",
     )
     kinetic_energy_ratio_tolerance: float = Field(
-        1e-5, gt=0, description="Equilibrium: kinetic / elastic energy below this [-]."
+        1e-5,
+        gt=0,
+        description="Equilibrium: kinetic energy of the loaded particles (two or more "
+        "contacts) / elastic energy below this [-]; also a Release criterion.",
+    )
+    kinetic_energy_criterion: Literal["translational", "total"] = Field(
+        "translational",
+        description="Which kinetic energy kinetic_energy_ratio_tolerance bounds: "
+        "'translational' (the default) or 'total' (translational + rotational). Spin in the "
+        "packing's floppy modes loads no contact, and local damping, which acts through the "
+        "torque, hardly removes it: on the paper's Medium approach the 'total' criterion held "
+        "1 kPa for 580 k more steps with e and the unbalanced force unchanged (README).",
     )
     consecutive_checks: int = Field(
         3, ge=1, description="Consecutive passing checks that end a stage [-]."

@@ -278,6 +278,7 @@ def plan(card: ExperimentCard) -> list[Task]:
                         spec["kinetic_energy_ratio_tolerance"] = (
                             card.compression.kinetic_energy_ratio_tolerance
                         )
+                        spec["kinetic_energy_criterion"] = card.compression.kinetic_energy_criterion
                     out.append(
                         Task(
                             task_key(spec),

@@ -293,9 +293,11 @@ class Engine:
         sigma = sv / vol
         m = self.mass
         sig_kin = np.einsum("p,pa,pb->ab", m, s.v, s.v) / vol
-        ke_p = 0.5 * (m * np.sum(s.v**2, axis=1) + self.inertia * np.sum(s.omega**2, axis=1))
-        ke = float(ke_p.sum())
+        ke_t = 0.5 * m * np.sum(s.v**2, axis=1)
+        ke_r = 0.5 * self.inertia * np.sum(s.omega**2, axis=1)
+        ke = float(ke_t.sum() + ke_r.sum())
         z, zm, rattlers = coordination(nc)
+        loaded = nc >= 2
         fnet = np.sqrt(np.sum(self.F**2, axis=1))
         ufr = float(np.mean(fnet)) / (fsum / ncont) if ncont else 0.0
         if dmax > HERTZ_OVERLAP_WARN:
@@ -318,7 +320,9 @@ class Engine:
             "contacts_per_particle": nc,
             "unbalanced_force_ratio": ufr,
             "kinetic_energy": ke,
-            "kinetic_energy_loaded": float(ke_p[nc >= 2].sum()),  # rattlers excluded
+            # of the particles that carry load (two or more contacts; rattlers excluded)
+            "kinetic_energy_loaded_translational": float(ke_t[loaded].sum()),
+            "kinetic_energy_loaded_rotational": float(ke_r[loaded].sum()),
             "elastic_energy": un + ut,
             "elastic_energy_normal": un,
             "stiffness_dp_deps": kl2 / (3.0 * vol),  # dp/d(eps) under an affine strain eps

@@ -115,6 +115,21 @@ def observables(m: dict) -> dict:
     }
 
 
+def kinetic_ratio(m: dict, which: str) -> float:
+    """Kinetic / elastic energy of the loaded particles (two or more contacts) of a measurement:
+    ``which`` is 'translational', 'rotational' or 'total'; inf with no elastic energy."""
+    if which not in ("translational", "rotational", "total"):
+        raise ValueError(f"kinetic energy {which!r}: 'translational', 'rotational' or 'total'")
+    if not m["elastic_energy"] > 0:
+        return math.inf
+    ke = 0.0
+    if which != "rotational":
+        ke += m["kinetic_energy_loaded_translational"]
+    if which != "translational":
+        ke += m["kinetic_energy_loaded_rotational"]
+    return ke / m["elastic_energy"]
+
+
 def expected_overlap(p: float, radius: float, M: float, e: float = 0.7, Z: float = 4.0) -> float:
     """Mean overlap at stress p from eq. (11), for the time step before contacts exist."""
     return radius * (3.0 * math.sqrt(2.0) * math.pi / M * (1.0 + e) / Z * max(p, 1.0)) ** (2 / 3)
@@ -196,11 +211,7 @@ def compress_to(
             eng.damping = damped  # damping is activated while p is held (section 3.2)
         err = p_target - p
         rel = abs(err) / p_target
-        ke_ratio = (
-            m["kinetic_energy_loaded"] / m["elastic_energy"]
-            if m["elastic_energy"] > 0
-            else math.inf
-        )
+        ke_ratio = kinetic_ratio(m, comp.kinetic_energy_criterion)
         good = (
             reached
             and rel < comp.stress_tolerance * tolerance_factor
@@ -264,7 +275,8 @@ def compress_to(
         dt_s=eng.dt,
         mu=mu,
         stress_error=abs(best["p"] - p_target) / p_target,
-        ke_ratio=best["kinetic_energy_loaded"] / best["elastic_energy"],
+        ke_ratio=kinetic_ratio(best, comp.kinetic_energy_criterion),
+        ke_ratio_rotational=kinetic_ratio(best, "rotational"),
         rebuilds=eng.rebuilds,
         method="servo",
     )

@@ -17,7 +17,7 @@ from thermodem.dem.cell import minimum_image_array
 from thermodem.dem.engine import Engine, EngineError
 from thermodem.dem.state import ContactHistory, State
 from thermodem.protocol.api import Progress, StageResult
-from thermodem.protocol.compress import damping_of, engine_for, observables
+from thermodem.protocol.compress import damping_of, engine_for, kinetic_ratio, observables
 
 if TYPE_CHECKING:
     from thermodem.card import ExperimentCard
@@ -88,9 +88,7 @@ def heat(
         m = eng.measure()
         p = m["p"]
         change = abs(p - p_prev) / max(abs(p), 1e-300)
-        ke_ratio = (
-            m["kinetic_energy_loaded"] / m["elastic_energy"] if m["elastic_energy"] > 0 else 0.0
-        )
+        ke_ratio = kinetic_ratio(m, card.compression.kinetic_energy_criterion)
         converged = (
             change < rel.p_rel_change_tolerance
             and m["unbalanced_force_ratio"] < rel.unbalanced_force_tolerance
@@ -130,8 +128,11 @@ def heat(
         criterion=(
             f"|dp|/p < {rel.p_rel_change_tolerance:g} per {rel.window_steps} "
             f"steps, ufr < {rel.unbalanced_force_tolerance:g}, "
-            f"KE/E < {card.compression.kinetic_energy_ratio_tolerance:g}"
+            f"{card.compression.kinetic_energy_criterion} KE/E < "
+            f"{card.compression.kinetic_energy_ratio_tolerance:g}"
         ),
+        ke_ratio=kinetic_ratio(m, card.compression.kinetic_energy_criterion),
+        ke_ratio_rotational=kinetic_ratio(m, "rotational"),
         wall_s=time.perf_counter() - t0,
     )
     if eng.warnings:
