@@ -339,8 +339,8 @@ def run(
         Path | None,
         typer.Option(
             "--out",
-            help="Results root: each card goes to OUT/<card name> (default: results/<card name>, "
-            "or the card's output.directory).",
+            help="Results root: each card goes to OUT/<card name>, or OUT/<output.directory> "
+            "when the card sets one (default root: the project, i.e. results/<card name>).",
         ),
     ] = None,
     workers: Annotated[
