@@ -342,7 +342,9 @@ class ReleaseCard(_Card):
 # Named numerics blocks a card can pick (`numerics: {preset: fast}`); fields the card sets itself
 # win. Measured trade of each: README, "Speed against accuracy" (thermodem tradeoff).
 PRESETS: dict[str, dict[str, float]] = {
-    "fast": {"density_scaling": 1e5, "timestep_factor": 0.35},
+    # 0.3, not 0.35: with the undamped approach (section 3.2) 0.35 blew up in the hot gas in 5 of
+    # 12 approaches at N = 1000 (all four Dense seeds); 0.3 ran all 12 (README)
+    "fast": {"density_scaling": 1e5, "timestep_factor": 0.3},
     "balanced": {"density_scaling": 1e5, "timestep_factor": 0.2},
     "paper": {"density_scaling": 1e4, "timestep_factor": 0.1},
 }

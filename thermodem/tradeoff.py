@@ -24,8 +24,9 @@ LADDER: list[tuple[str, dict[str, Any], float]] = [
     ("dt factor 0.5", {"density_scaling": 1e5, "timestep_factor": 0.5}, 1.0),
     ("rate x3", {"density_scaling": 1e5, "strain_rate_multiplier": 3.0}, 1.0),
     ("tolerances x10", {"density_scaling": 1e5}, 10.0),
-    ("fast preset + tolerances x10", {"density_scaling": 1e5, "timestep_factor": 0.35}, 10.0),
-    ("s=1e6, dt 0.35 (unstable)", {"density_scaling": 1e6, "timestep_factor": 0.35}, 1.0),
+    ("dt factor 0.3 (fast preset)", {"density_scaling": 1e5, "timestep_factor": 0.3}, 1.0),
+    ("fast preset + tolerances x10", {"density_scaling": 1e5, "timestep_factor": 0.3}, 10.0),
+    ("s=1e6, dt 0.35", {"density_scaling": 1e6, "timestep_factor": 0.35}, 1.0),
 ]
 
 TOLERANCES = ("stress_tolerance", "unbalanced_force_tolerance", "kinetic_energy_ratio_tolerance")
@@ -179,8 +180,8 @@ def main(
     md += [table_row(r["label"], r) for r in rows]
     for f in failed:
         md.append(
-            f"| {f['label']} | stopped after {f['wall_s']:.1f} | — | unstable: the engine "
-            "stopped, naming the remedy | | | |"
+            f"| {f['label']} | stopped after {f['wall_s']:.1f} | — | "
+            f"{f['error'].split(';')[0]} | | | |"
         )
     (out / "tradeoff.md").write_text("\n".join(md) + "\n")
     _pareto(rows, out / "tradeoff.png")
