@@ -36,6 +36,7 @@ compression:
   stress_tolerance: 0.001
   unbalanced_force_tolerance: 0.001
   kinetic_energy_ratio_tolerance: 1.0e-05
+  kinetic_energy_criterion: translational
   consecutive_checks: 3
   max_steps_per_stage: 5000000
 heating:
