@@ -47,9 +47,13 @@ def standard_card():
                     "mu_compression": 0.01,
                 }
             ],
-            # damped from the start, as when the committed standard state was prepared: the
-            # benchmark times the same state across versions
-            "compression": {"p_T_kPa": [1000.0], "approach_damping_from": "start"},
+            # damped from the start and the servo's old secant floor, as when the committed
+            # standard state was prepared: the benchmark times the same state across versions
+            "compression": {
+                "p_T_kPa": [1000.0],
+                "approach_damping_from": "start",
+                "servo_secant_floor": 0.2,
+            },
             "heating": {"dT_K": [0.0], "modes": ["fix"]},
             "numerics": {"threads": 1},
         }

@@ -217,6 +217,15 @@ class CompressionCard(_Card):
     servo_gain: float = Field(
         0.3, gt=0, le=1, description="Servo gain of the strain-rate controller [-], in (0, 1]."
     )
+    servo_secant_floor: float = Field(
+        0.02,
+        gt=0,
+        le=1,
+        description="Compressing from below the target, the servo divides by the stiffness the "
+        "packing showed over the last interval, bounded to [floor, 1] x its contact stiffness "
+        "[-]. A packing that flows under the servo is far softer than its contacts: at 0.2 the "
+        "paper's Dense sample crept at ~8 % of the rate cap for 280 k steps (README).",
+    )
     stress_tolerance: float = Field(
         1e-3,
         gt=0,

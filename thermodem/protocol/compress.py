@@ -247,12 +247,12 @@ def compress_to(
         k = m["stiffness_dp_deps"]
         # A packing that still rearranges is far softer than its contacts: when compressing
         # towards the target from below, use the secant stiffness dp/deps seen over the last
-        # interval, bounded by the contact stiffness (above) and 20 % of it (below), so the
-        # servo does not crawl. Above the target (expanding) the full contact stiffness keeps
+        # interval, bounded by the contact stiffness (above) and servo_secant_floor of it
+        # (below), so the servo does not crawl. Above the target (expanding) the full contact stiffness keeps
         # the step small: a large expansion would un-jam the packing.
         if err > 0.0 and last is not None and last[1] > 0.0:
             k_sec = (p - last[0]) / last[1]
-            k = min(k, max(k_sec, 0.2 * k))
+            k = min(k, max(k_sec, comp.servo_secant_floor * k))
         # Below 10 % of the target the packing is a gas or barely jammed: its instantaneous
         # collision stiffness says nothing about the strain still needed, so the cap drives;
         # so it does until p first reaches the target in an undamped approach.
