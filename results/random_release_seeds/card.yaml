@@ -83,6 +83,7 @@ compression:
     coefficient: 0.1
   approach_damping_from: reached
   servo_gain: 0.3
+  servo_secant_floor: 0.02
   stress_tolerance: 0.001
   unbalanced_force_tolerance: 0.001
   kinetic_energy_ratio_tolerance: 1.0e-05
