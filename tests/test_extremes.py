@@ -347,3 +347,20 @@ def test_float64_resolution_at_dT_1e_6():
     assert 1.5e-5 < g < 2.5e-5  # ~ delta / (3R)
     assert abs(dp * (1 + g) / linear - 1) <= tol
     assert abs(dp / linear - 1) <= g + tol
+
+
+def test_release_after_cooling_opens_every_contact_reports_finite_observables():
+    """Cooling a lattice by more than its overlap opens every contact: Release has nothing to
+    relax (0 steps, p = 0), and its kinetic-energy ratios, with no elastic energy to compare
+    with, are recorded as None, never inf."""
+    st, m0, delta = lattice_at("fcc", 29e9, 10.0)
+    card = card_for(29e9)
+    st = st.copy()
+    st.density_scale = card.numerics.density_scaling
+    dT = -2.0 * delta / (2 * R * ALPHA)  # shrinks each gap by twice the overlap
+    rel = heat(st, ContactHistory.empty(), dT, "release", card, m0["p"])
+    o = rel.observables
+    assert o["contacts_open"] and o["n_contacts"] == 0 and o["steps"] == 0
+    assert o["p_kPa"] == 0.0 and o["dp_kPa"] == pytest.approx(-m0["p"] / 1e3, rel=1e-12)
+    assert o["ke_ratio"] is None and o["ke_ratio_rotational"] is None
+    assert all_finite({k: v for k, v in o.items() if k not in ("warnings", "criterion")})

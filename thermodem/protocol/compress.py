@@ -248,8 +248,8 @@ def compress_to(
         # A packing that still rearranges is far softer than its contacts: when compressing
         # towards the target from below, use the secant stiffness dp/deps seen over the last
         # interval, bounded by the contact stiffness (above) and servo_secant_floor of it
-        # (below), so the servo does not crawl. Above the target (expanding) the full contact stiffness keeps
-        # the step small: a large expansion would un-jam the packing.
+        # (below), so the servo does not crawl. Above the target (expanding) the full contact
+        # stiffness keeps the step small: a large expansion would un-jam the packing.
         if err > 0.0 and last is not None and last[1] > 0.0:
             k_sec = (p - last[0]) / last[1]
             k = min(k, max(k_sec, comp.servo_secant_floor * k))

@@ -8,6 +8,7 @@ the stress converges.
 
 from __future__ import annotations
 
+import math
 import time
 from typing import TYPE_CHECKING
 
@@ -21,6 +22,10 @@ from thermodem.protocol.compress import damping_of, engine_for, kinetic_ratio, o
 
 if TYPE_CHECKING:
     from thermodem.card import ExperimentCard
+
+
+def _finite(v: float) -> float | None:
+    return v if math.isfinite(v) else None
 
 
 def _pairs(eng: Engine) -> np.ndarray:
@@ -131,8 +136,9 @@ def heat(
             f"{card.compression.kinetic_energy_criterion} KE/E < "
             f"{card.compression.kinetic_energy_ratio_tolerance:g}"
         ),
-        ke_ratio=kinetic_ratio(m, card.compression.kinetic_energy_criterion),
-        ke_ratio_rotational=kinetic_ratio(m, "rotational"),
+        # None when every contact opened (no elastic energy to compare with)
+        ke_ratio=_finite(kinetic_ratio(m, card.compression.kinetic_energy_criterion)),
+        ke_ratio_rotational=_finite(kinetic_ratio(m, "rotational")),
         wall_s=time.perf_counter() - t0,
     )
     if eng.warnings:
