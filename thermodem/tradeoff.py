@@ -13,6 +13,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from thermodem.card import PRESETS
+
 # (label, numerics overrides, compression-tolerance multiplier, strain-rate multiplier)
 LADDER: list[tuple[str, dict[str, Any], float]] = [
     ("reference: s=1e4, dt 0.1, tol/3", {"density_scaling": 1e4, "timestep_factor": 0.1}, 1 / 3),
@@ -24,8 +26,8 @@ LADDER: list[tuple[str, dict[str, Any], float]] = [
     ("dt factor 0.5", {"density_scaling": 1e5, "timestep_factor": 0.5}, 1.0),
     ("rate x3", {"density_scaling": 1e5, "strain_rate_multiplier": 3.0}, 1.0),
     ("tolerances x10", {"density_scaling": 1e5}, 10.0),
-    ("dt factor 0.3 (fast preset)", {"density_scaling": 1e5, "timestep_factor": 0.3}, 1.0),
-    ("fast preset + tolerances x10", {"density_scaling": 1e5, "timestep_factor": 0.3}, 10.0),
+    (f"dt factor {PRESETS['fast']['timestep_factor']:g} (fast preset)", dict(PRESETS["fast"]), 1.0),
+    ("fast preset + tolerances x10", dict(PRESETS["fast"]), 10.0),
     ("s=1e6, dt 0.35", {"density_scaling": 1e6, "timestep_factor": 0.35}, 1.0),
 ]
 
