@@ -201,6 +201,53 @@ def test_interrupted_stage_resumes_from_its_checkpoint_bit_for_bit(dense_frictio
     assert res.observables["p_kPa"] == ref.observables["p_kPa"]
 
 
+def test_interrupted_release_resumes_from_its_checkpoint_bit_for_bit(dense_frictional, tmp_path):
+    """A Release (dT = 10 K from the 10 kPa frictional packing), checkpointed at every window,
+    interrupted after 3 windows and resumed from the file: the same positions, velocities,
+    history, steps and stress as one uninterrupted Release (and the same Fix stress behind it)."""
+    from thermodem.protocol.api import Checkpoint
+    from thermodem.protocol.heat import heat
+
+    card, stages = dense_frictional
+    card = card.model_copy(
+        update={"release": card.release.model_copy(update={"window_steps": 200})}
+    )  # short windows: several saves before convergence
+    start = stages[0][1]
+    mu = card.samples[0].mu_compression
+    p_T = start.observables["p_kPa"] * 1e3
+
+    def release(checkpoint=None, progress=None):
+        return heat(
+            start.state, start.history, 10.0, "release", card, p_T, mu, progress, "t", checkpoint
+        )
+
+    ref_calls = []
+    ref = release(progress=ref_calls.append)
+    assert len(ref_calls) > 4  # enough windows to interrupt in the middle
+    ck = Checkpoint(tmp_path / "release.partial.npz", "task-r", interval_s=0.0)
+    calls = []
+
+    def interrupt(_info):
+        calls.append(1)
+        if len(calls) == 3:
+            raise _Stop
+
+    with pytest.raises(_Stop):
+        release(ck, interrupt)
+    assert ck.load() is not None
+    resumed_calls = []
+    res = release(Checkpoint(ck.path, "task-r", interval_s=1e9), resumed_calls.append)
+    assert len(resumed_calls) == len(ref_calls) - 2  # it went on from window 3, not from 0
+    o, r = res.observables, ref.observables
+    assert o["steps"] == r["steps"]
+    assert o["p_kPa"] == r["p_kPa"] and o["p_fix_kPa"] == r["p_fix_kPa"]
+    assert o["max_displacement_m"] == r["max_displacement_m"]
+    assert np.array_equal(res.state.x, ref.state.x)
+    assert np.array_equal(res.state.v, ref.state.v)
+    assert np.array_equal(res.state.omega, ref.state.omega)
+    assert np.array_equal(res.history.ft, ref.history.ft)
+
+
 def test_undamped_approach_turns_damping_on_when_p_first_reaches_target(tmp_path):
     """Section 3.2 as written: the gas is compressed undamped until p first reaches 1 kPa, then
     damping starts. Until that check the run equals one with no damping at all, bit for bit;

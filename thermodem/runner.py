@@ -486,6 +486,7 @@ def _execute(payload: dict[str, Any], progress_queue: Any) -> dict[str, Any]:
             mu,
             progress,
             payload["label"],
+            ckpt,
         )
         mu_end = card.release.mu if payload["mode"] == "release" else mu
     else:  # pragma: no cover - plan() makes only these kinds
@@ -1193,7 +1194,9 @@ def _run_locked(
             # large local tasks share the cores dynamically (see execute_task)
             "share_cores": getattr(executor, "share_cores", False) and n_est >= SMALL_SAMPLE,
         }
-        if isinstance(executor, _LocalExecutor) and t.kind in ("approach", "compress"):
+        if isinstance(executor, _LocalExecutor) and (
+            t.kind in ("approach", "compress") or (t.kind == "heat" and t.mode == "release")
+        ):
             pl["checkpoint"] = str(folder0 / "tasks" / f"{key}.partial.npz")  # same filesystem
         if t.parent is not None:
             from thermodem.snapshot import read_snapshot

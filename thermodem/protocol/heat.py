@@ -17,8 +17,14 @@ import numpy as np
 from thermodem.dem.cell import minimum_image_array
 from thermodem.dem.engine import Engine, EngineError
 from thermodem.dem.state import ContactHistory, State
-from thermodem.protocol.api import Progress, StageResult
-from thermodem.protocol.compress import damping_of, engine_for, kinetic_ratio, observables
+from thermodem.protocol.api import Checkpoint, Progress, StageResult
+from thermodem.protocol.compress import (
+    damping_of,
+    engine_for,
+    engine_numerics,
+    kinetic_ratio,
+    observables,
+)
 
 if TYPE_CHECKING:
     from thermodem.card import ExperimentCard
@@ -43,10 +49,13 @@ def heat(
     mu_compression: float = 0.0,
     progress: Progress | None = None,
     stage: str = "heat",
+    checkpoint: Checkpoint | None = None,
 ) -> StageResult:
     """Heat a compressed sample by ``dT`` [K]; ``mode`` is "fix" or "release".
 
-    ``p_T_measured`` [Pa] is the sample's measured stress before heating: Δp is taken from it."""
+    ``p_T_measured`` [Pa] is the sample's measured stress before heating: Δp is taken from it.
+    With ``checkpoint`` a Release saves itself every ``checkpoint.interval_s`` (at a window's
+    end) and continues from a saved file bit for bit; the Fix part is recomputed (no dynamics)."""
     if mode not in ("fix", "release"):
         raise ValueError(f"mode {mode!r}: one of 'fix', 'release'")
     t0 = time.perf_counter()
@@ -81,13 +90,35 @@ def heat(
     # ---------------------------------------------------------------- Release
     rel = card.release
     p_fix = m["p"]
-    eng.mu = rel.mu
-    x0 = st.x.copy()
-    eng.update_dt()
-    p_prev = m["p"]
-    steps0 = eng.steps
     converged = m["n_contacts"] == 0
+    saved = checkpoint.load() if checkpoint is not None and not converged else None
+    elapsed = 0.0  # wall time of earlier sessions of this Release
+    if saved is None:
+        eng.mu = rel.mu
+        x0 = st.x.copy()
+        eng.update_dt()
+        p_prev = m["p"]
+        steps0 = eng.steps
+    else:
+        eng = Engine.restore(
+            saved, st.material, rel.mu, damping_of(rel.damping), **engine_numerics(st, card)
+        )
+        st = eng.state
+        x0 = np.array(saved["release_x0"])
+        p_prev, elapsed = (float(v) for v in saved["release_floats"])
+        steps0 = int(saved["release_ints"][0])
+    saved_at = time.perf_counter()
     while not converged:
+        if checkpoint is not None and time.perf_counter() - saved_at >= checkpoint.interval_s:
+            checkpoint.save(
+                {
+                    **eng.checkpoint(),
+                    "release_x0": x0,
+                    "release_floats": np.array([p_prev, elapsed + time.perf_counter() - t0]),
+                    "release_ints": np.array([steps0]),
+                }
+            )
+            saved_at = time.perf_counter()
         eng.run(rel.window_steps)
         eng.update_dt()
         m = eng.measure()
@@ -139,7 +170,7 @@ def heat(
         # None when every contact opened (no elastic energy to compare with)
         ke_ratio=_finite(kinetic_ratio(m, card.compression.kinetic_energy_criterion)),
         ke_ratio_rotational=_finite(kinetic_ratio(m, "rotational")),
-        wall_s=time.perf_counter() - t0,
+        wall_s=elapsed + time.perf_counter() - t0,
     )
     if eng.warnings:
         obs["warnings"] = "; ".join(eng.warnings)
