@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from thermodem import packing
+from thermodem.dem.cell import minimum_image_array
 from thermodem.dem.engine import Damping, Engine, EngineError
 from thermodem.dem.state import Material, State
 
@@ -207,7 +208,8 @@ def test_blocks_change_only_the_summation_order(dense_frictional, monkeypatch):
     assert np.abs(many.F - one.F).max() < 1e-13 * scale
     assert np.abs(many.T - one.T).max() < 1e-13 * tscale
     assert np.abs(many.F.sum(axis=0)).max() < 1e-13 * scale * res.state.n
-    assert np.array_equal(many.pf, one.pf)  # the per-pair forces do not depend on the blocks
+    # the per-pair forces do not depend on the blocks (each block orders its pairs itself)
+    assert np.array_equal(many._csr(many.pf), one._csr(one.pf))
 
 
 def test_unstable_time_step_is_detected(dense_frictionless):
@@ -280,3 +282,29 @@ def test_kernel_cache_is_keyed_by_every_source_file(tmp_path):
     ours = os.path.join("thermodem", "numba", source_key(Path(thermodem.__file__).parent))
     if os.path.join("thermodem", "numba") in numba.config.CACHE_DIR:  # not a user's own dir
         assert numba.config.CACHE_DIR.endswith(ours)
+
+
+def test_pairs_are_ordered_contacts_first_within_each_block(dense_frictional, monkeypatch):
+    """The force pass's pair order: each block is a permutation of its own CSR pairs with the
+    pairs in contact at the build first, each part in list order; back in CSR order the list is
+    the linked-cell list (rows sorted by j)."""
+    from thermodem.dem import neighbors
+
+    _, stages = dense_frictional
+    st = stages[-1][1].state.copy()
+    monkeypatch.setattr(neighbors, "BLOCK_PAIRS", 64)
+    eng = Engine(st, stages[-1][1].history, mu=0.35)
+    assert eng.nblock > 1
+    d = minimum_image_array(st.x[eng.pj] - st.x[eng.pi], st.box)
+    closed = np.sum(d * d, axis=1) < (st.radius[eng.pi] + st.radius[eng.pj]) ** 2
+    assert 0.3 < closed.mean() < 0.95  # both kinds present
+    for b in range(eng.nblock):
+        lo, hi = eng.bk[b], eng.bk[b + 1]
+        assert np.array_equal(np.sort(eng.perm[lo:hi]), np.arange(lo, hi))
+        c = closed[lo:hi]
+        n = int(c.sum())
+        assert c[:n].all() and not c[n:].any()
+        assert np.all(np.diff(eng.perm[lo:hi][:n]) > 0) and np.all(np.diff(eng.perm[lo:hi][n:]) > 0)
+    ptr, pi, pj = neighbors.build_half_list(st.x, st.radius, st.box, eng.skin)
+    assert np.array_equal(eng.ptr, ptr)
+    assert np.array_equal(eng._csr(eng.pi), pi) and np.array_equal(eng._csr(eng.pj), pj)

@@ -130,14 +130,21 @@ class Engine:
         if history is not None and len(history):
             old = _history_csr(history, s.n)
         elif hasattr(self, "ptr"):
-            old = (self.ptr, self.pj, self.ft)
-        self.ptr, self.pi, self.pj = nb.build_half_list(s.x, s.radius, s.box, self.skin)
-        k = self.pj.shape[0]
-        self._layout()
+            old = (self.ptr, self._csr(self.pj), self._csr(self.ft))
+        self.ptr, pi, pj = nb.build_half_list(s.x, s.radius, s.box, self.skin)
+        k = pj.shape[0]
         if old is not None:
-            self.ft = nb.transfer_history(old[0], old[1], old[2], self.ptr, self.pj)
+            ft = nb.transfer_history(old[0], old[1], old[2], self.ptr, pj)
         else:
-            self.ft = np.zeros((k, 3))
+            ft = np.zeros((k, 3))
+        # the pair arrays are kept in the force pass's order: CSR rows cut into blocks, each
+        # block's contacts first (see neighbors.closed_first); self.perm maps it to CSR order
+        self.perm = np.arange(k)
+        self.pi, self.pj = pi, pj
+        self._layout()
+        self.perm = nb.closed_first(self.bk, s.x, s.radius, s.box, pi, pj)
+        self.pi, self.pj, self.ft = pi[self.perm], pj[self.perm], ft[self.perm]
+        self.jslot = self.jslot[self.perm]
         self.pf = np.zeros((k, 3))
         self.pkn = np.zeros(k)
         self.x_ref = s.x.copy()
@@ -146,12 +153,20 @@ class Engine:
         self.cutoff = 2.0 * float(s.radius.max()) + self.skin
         self.rebuilds += 1
 
+    def _csr(self, a: np.ndarray) -> np.ndarray:
+        """A per-pair array in the force pass's order, back in CSR order."""
+        out = np.empty_like(a)
+        out[self.perm] = a
+        return out
+
     def _layout(self) -> None:
-        """The pair blocks and cross-block slots of the current list (see contact.py)."""
+        """The pair blocks and cross-block slots of the current list (see contact.py); the
+        blocks are cut from the CSR rows, ``jslot`` follows the pairs into the pass's order."""
         self.nblock = nb.block_count(self.pj.shape[0])
-        self.bp, self.bk, self.bs, self.jslot, self.rptr, self.rslot = nb.block_layout(
-            self.state.n, self.ptr, self.pj, self.nblock
+        self.bp, self.bk, self.bs, jslot, self.rptr, self.rslot = nb.block_layout(
+            self.state.n, self.ptr, self._csr(self.pj), self.nblock
         )
+        self.jslot = jslot[self.perm]
         self.buf = np.zeros((max(int(self.bs[-1]), 1), 6))
 
     def _skin_budget(self) -> float:
@@ -331,7 +346,9 @@ class Engine:
         }
 
     # ----------------------------------------------------------------- checkpoints
-    _ARRAYS = ("F", "T", "edot", "ptr", "pi", "pj", "ft", "pf", "pkn", "x_ref", "box_ref", "r_ref")
+    _ARRAYS = (
+        "F", "T", "edot", "ptr", "perm", "pi", "pj", "ft", "pf", "pkn", "x_ref", "box_ref", "r_ref",
+    )  # fmt: skip
     _SCALARS = ("dt", "omega0", "steps", "rebuilds", "cutoff")
 
     def checkpoint(self) -> dict[str, np.ndarray]:

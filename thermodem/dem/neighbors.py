@@ -2,7 +2,8 @@
 
 Allocate and update are separate (jax-md): ``build_half_list`` returns a flat CSR list (freud
 style) of pairs i < j whose surfaces are within ``skin``; ``block_layout`` cuts it into blocks
-of rows for the deterministic parallel force pass (see contact.py);
+of rows for the deterministic parallel force pass (see contact.py), and ``closed_first`` orders
+each block's pairs for it (contacts first);
 ``transfer_history`` carries the tangential contact history from the old list to the new one.
 """
 
@@ -188,6 +189,32 @@ def block_layout(n: int, ptr: np.ndarray, pj: np.ndarray, nblock: int):
         rslot[pos[q]] = s
         pos[q] += 1
     return bp, bk, bs, jslot, rptr, rslot
+
+
+@njit(cache=True)
+def closed_first(bk: np.ndarray, x: np.ndarray, r: np.ndarray, box: np.ndarray, pi, pj):
+    """Permutation of the pairs that puts, inside every block, the pairs in contact at the build
+    first and the open ones after, each in list order. The force pass branches on contact; in
+    list order that branch is a coin toss (30 % of the pairs are open on the standard state),
+    in this order it mispredicts only where a contact changed since the build: a pair pass of
+    494-507 against 562-575 us there (1 thread). A function of the geometry and the blocks
+    only, so the same on any number of threads."""
+    perm = np.empty(pi.shape[0], np.int64)
+    for b in range(bk.shape[0] - 1):
+        q = bk[b]
+        for sweep in range(2):  # 0: closed pairs, 1: open pairs
+            for k in range(bk[b], bk[b + 1]):
+                i = pi[k]
+                j = pj[k]
+                d0 = minimum_image(x[j, 0] - x[i, 0], box[0])
+                d1 = minimum_image(x[j, 1] - x[i, 1], box[1])
+                d2 = minimum_image(x[j, 2] - x[i, 2], box[2])
+                rs = r[i] + r[j]
+                closed = d0 * d0 + d1 * d1 + d2 * d2 < rs * rs
+                if closed == (sweep == 0):
+                    perm[q] = k
+                    q += 1
+    return perm
 
 
 @njit(cache=True)
