@@ -93,7 +93,9 @@ def test_results_layout_and_numbers(camp):
         assert load_card(folder / "card.yaml") == card  # the card as run, reloadable
         assert not list(folder.rglob("*.tmp"))
         prov = json.loads((folder / "provenance.json").read_text())
-        assert prov["status"] == "complete" and prov["thermodem_version"] == rn.thermodem.__version__
+        assert (
+            prov["status"] == "complete" and prov["thermodem_version"] == rn.thermodem.__version__
+        )
         assert set(prov["versions"]) >= {"thermodem", "numpy", "numba", "h5py", "python"}
         assert prov["numerics"]["density_scaling"] == card.numerics.density_scaling
         assert all(t["done"] and t["wall_s"] >= 0 for t in prov["tasks"].values())
