@@ -1,4 +1,4 @@
-# The card as run by thermodem 0.1.0 (from experiments/dense_weak_damping.yaml); every default filled in.
+# The card as run by thermodem 0.2.0 (from experiments/dense_weak_damping.yaml); every default filled in.
 name: dense_weak_damping
 description: 'Sensitivity of the Dense sample to the damping of the compression (README, "How close to
   the paper"): random_release''s Dense sample with local damping 0.005 instead of 0.10 while it is held

@@ -1,4 +1,4 @@
-# The card as run by thermodem 0.1.0 (from experiments/random_release_fast.yaml); every default filled in.
+# The card as run by thermodem 0.2.0 (from experiments/random_release_fast.yaml); every default filled in.
 name: random_release_fast
 description: 'The campaign of random_release.yaml at numerics preset ''fast'' (time-step factor 0.3 instead
   of 0.2, density scaling 1e5 as there): a measured speed/accuracy trade, not the default. Morimoto, O''Sullivan
