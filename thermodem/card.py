@@ -383,7 +383,8 @@ class NumericsCard(_Card):
         ge=1,
         description="Density scaling s >= 1: m = s rho (4/3) pi R^3 [-]. At a given strain "
         "rate the inertial number grows as sqrt(s); the default 1e5 with the paper's rates "
-        "gives I ~ 5e-3 at 1 kPa (quasi-static enough for the paper's e_T, see README).",
+        "gives I ~ 5e-3 at 1 kPa; 1e4 (paper preset) gives e_T closer to Table 4 at 1.6-2.5x "
+        "the approach steps (README).",
     )
     strain_rate_multiplier: float = Field(
         1.0,
