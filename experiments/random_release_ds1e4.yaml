@@ -1,0 +1,34 @@
+# yaml-language-server: $schema=../schemas/experiment.schema.json
+# random_release with density scaling 1e4 instead of 1e5: a sensitivity study of the inertial number (README).
+name: random_release_ds1e4
+description: >-
+  The campaign of random_release.yaml with numerics.density_scaling 1e4 instead of 1e5 (the
+  inertial number of every imposed strain rate sqrt(10) smaller): a sensitivity study, not the
+  default. Morimoto, O'Sullivan & Taborda - random packings grown by random sequential addition in a
+  20 mm periodic cube to e = 2.0 (5093 spheres), compressed with mu = 0.01 / 0.10 / 0.34, then
+  heated: Fix (centres fixed) and Release (particles move with mu = 0.35).
+material: {G_GPa: 29.0, nu: 0.20, density_kg_m3: 2700, alpha_per_K: 9.0e-6}   # Table 1, glass
+samples:                            # section 3.1-3.2
+  - name: dense
+    packing: {kind: random, box_side_mm: 20.0, radius_mm: 0.5, initial_void_ratio: 2.0, seed: 1}
+    mu_compression: 0.01
+  - name: medium
+    packing: {kind: random, box_side_mm: 20.0, radius_mm: 0.5, initial_void_ratio: 2.0, seed: 2}
+    mu_compression: 0.10
+  - name: loose
+    packing: {kind: random, box_side_mm: 20.0, radius_mm: 0.5, initial_void_ratio: 2.0, seed: 3}
+    mu_compression: 0.34
+compression:
+  p_T_kPa: [10, 100, 1000]
+  approach_kPa: 1.0
+  approach_max_strain_rate_per_s: 0.01
+  max_strain_rate_per_s: 0.002
+  damping: {model: local, coefficient: 0.10}
+heating:
+  dT_K: [1, 10, 50]
+  modes: [fix, release]
+release:                            # section 3.3, Release case
+  mu: 0.35
+  damping: {model: local, coefficient: 0.10}
+output: {snapshots: all, directory: results/sensitivity/random_release_ds1e4}   # not under results/ directly: thermodem table would average it in
+numerics: {density_scaling: 1.0e+4, timestep_factor: 0.2}
