@@ -154,6 +154,18 @@ class _Stop(Exception):
     pass
 
 
+def _stop_after(n: int):
+    """A progress callback that interrupts a stage at its n-th check (as a kill would)."""
+    calls = []
+
+    def interrupt(_info):
+        calls.append(1)
+        if len(calls) == n:
+            raise _Stop
+
+    return interrupt
+
+
 def test_interrupted_stage_resumes_from_its_checkpoint_bit_for_bit(dense_frictional, tmp_path):
     """A 10 -> 100 kPa stage of a frictional packing, checkpointed at every check, interrupted
     after 7 checks and resumed from the file: the same state, history and steps as one
@@ -175,15 +187,8 @@ def test_interrupted_stage_resumes_from_its_checkpoint_bit_for_bit(dense_frictio
     ref_calls = []
     ref = stage(progress=ref_calls.append)
     ck = Checkpoint(tmp_path / "stage.partial.npz", "task-a", interval_s=0.0)
-    calls = []
-
-    def interrupt(_info):
-        calls.append(1)
-        if len(calls) == 7:
-            raise _Stop
-
     with pytest.raises(_Stop):
-        stage(ck, interrupt)
+        stage(ck, _stop_after(7))
     assert ck.path.exists() and ck.load() is not None
     assert Checkpoint(ck.path, "task-b").load() is None  # another task's file: not used
     resumed_calls = []
@@ -225,15 +230,8 @@ def test_interrupted_release_resumes_from_its_checkpoint_bit_for_bit(dense_frict
     ref = release(progress=ref_calls.append)
     assert len(ref_calls) > 4  # enough windows to interrupt in the middle
     ck = Checkpoint(tmp_path / "release.partial.npz", "task-r", interval_s=0.0)
-    calls = []
-
-    def interrupt(_info):
-        calls.append(1)
-        if len(calls) == 3:
-            raise _Stop
-
     with pytest.raises(_Stop):
-        release(ck, interrupt)
+        release(ck, _stop_after(3))
     assert ck.load() is not None
     resumed_calls = []
     res = release(Checkpoint(ck.path, "task-r", interval_s=1e9), resumed_calls.append)
