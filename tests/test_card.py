@@ -158,6 +158,17 @@ MALFORMED = [
     ("alpha dT >= 1", mutate(18, "  dT_K: [1, 200000]"), "heating.dT_K[1]", 18, "alpha * dT"),
     ("bad name", mutate(1, "name: bad name!"), "name", 1, "pattern"),
     ("duplicate dT", mutate(18, "  dT_K: [1, 10, 1]"), "heating.dT_K[2]", 18, "duplicates"),
+    (
+        "speed-up with viscous damping from the start",
+        mutate(
+            16,
+            "  approach_kPa: 1.0\n  gas_speedup_max: 10\n  approach_damping_from: start\n"
+            "  damping: {model: viscous, coefficient: 0.1}",
+        ),
+        "compression.gas_speedup_max",
+        17,
+        "time scale of its own",
+    ),
     ("empty card", "", "", 1, "empty"),
     ("not a mapping", "- a\n- b\n", "", 1, "mapping"),
 ]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 from pathlib import Path
@@ -90,6 +91,53 @@ def test_sliding_contact_coulomb_cap_and_stick():
         else:
             assert ft == pytest.approx(mu * fn, rel=1e-12)
     assert stick > mu * fn  # the test reached the slip regime
+
+
+def _oblique_collision(v0: float, steps_per_contact: int = 2000):
+    """Two touching spheres, relative velocity v0 at 45 degrees to the line of centres,
+    mu = 0.3 (the contact starts sliding, then sticks), time step t_c(v0)/steps_per_contact.
+    Returns the relative velocity and the two spins after separation, divided by v0."""
+    st = two_spheres(0.0)  # exactly touching: the first step closes by v dt, as the scaling
+    vn = vt = v0 / math.sqrt(2.0)
+    st.v[0] = [vn / 2, -vt / 2, 0.0]
+    st.v[1] = [-vn / 2, vt / 2, 0.0]
+    eng = Engine(st, mu=0.3, damping=Damping("none", 0.0))
+    m_star = st.mass[0] / 2
+    K = 4 / 3 * MAT.M * math.sqrt(R / 2)
+    dmax = (5 * m_star * vn**2 / (4 * K)) ** 0.4
+    eng.dt = 2 * dmax / vn / steps_per_contact  # ~ t_c, which scales as v0^(-1/5)
+    touched = False
+    for _ in range(4 * steps_per_contact):
+        eng.run(1)
+        touching = eng.measure()["n_contacts"] == 1
+        touched |= touching
+        if touched and not touching:
+            break
+    assert touched and not touching
+    return (st.v[1] - st.v[0]) / v0, st.omega.copy() / v0
+
+
+def test_oblique_frictional_collision_is_self_similar_in_impact_speed():
+    """Hertz-Mindlin with Coulomb friction has no velocity scale of its own: overlap ~ v^(4/5),
+    duration ~ v^(-1/5), and k_t v_t dt grows as F_n does, so a binary collision's outcome
+    divided by the impact speed is the same at any speed, up to the turn of the contact normal
+    during the impact, a finite-size effect of order delta/R ~ v^(4/5). This is what lets the
+    approach's dilute gas be run faster (compression.gas_speedup_max): its collisions are
+    binary, and delta/R ~ 1e-5 there."""
+    speeds = (1e-3, 1e-2, 1e-1)
+    outs = [_oblique_collision(v) for v in speeds]
+    d = [
+        max(np.abs(b[0] - a[0]).max(), np.abs(b[1] - a[1]).max() * R)
+        for a, b in itertools.pairwise(outs)
+    ]
+    assert d[0] < 1e-4  # 1 and 10 mm/s: the same outcome to 1e-4 of the impact speed
+    assert d[1] / d[0] == pytest.approx(10**0.8, rel=0.1)  # and the rest vanishes as v^(4/5)
+    out, spin = outs[0]
+    # not a trivial collision: the normal velocity reversed (no loss: e_n = 1), friction took
+    # tangential velocity into spin, both spheres the same way
+    assert out[0] == pytest.approx(1 / math.sqrt(2), rel=1e-3)
+    assert 0.1 < out[1] < 0.95 / math.sqrt(2)
+    assert spin[0, 2] == pytest.approx(spin[1, 2], rel=1e-12) and abs(spin[0, 2]) * R > 0.1
 
 
 @pytest.mark.parametrize("kind,z", [("fcc", 12), ("sc", 6)])

@@ -208,7 +208,7 @@ def test_interrupted_stage_resumes_from_its_checkpoint_bit_for_bit(dense_frictio
 
 def test_interrupted_release_resumes_from_its_checkpoint_bit_for_bit(dense_frictional, tmp_path):
     """A Release (dT = 10 K from the 10 kPa frictional packing), checkpointed at every window,
-    interrupted after 3 windows and resumed from the file: the same positions, velocities,
+    interrupted after 2 windows and resumed from the file: the same positions, velocities,
     history, steps and stress as one uninterrupted Release (and the same Fix stress behind it)."""
     from thermodem.protocol.api import Checkpoint
     from thermodem.protocol.heat import heat
@@ -228,14 +228,14 @@ def test_interrupted_release_resumes_from_its_checkpoint_bit_for_bit(dense_frict
 
     ref_calls = []
     ref = release(progress=ref_calls.append)
-    assert len(ref_calls) > 4  # enough windows to interrupt in the middle
+    assert len(ref_calls) > 3  # enough windows to interrupt in the middle
     ck = Checkpoint(tmp_path / "release.partial.npz", "task-r", interval_s=0.0)
     with pytest.raises(_Stop):
-        release(ck, _stop_after(3))
+        release(ck, _stop_after(2))
     assert ck.load() is not None
     resumed_calls = []
     res = release(Checkpoint(ck.path, "task-r", interval_s=1e9), resumed_calls.append)
-    assert len(resumed_calls) == len(ref_calls) - 2  # it went on from window 3, not from 0
+    assert len(resumed_calls) == len(ref_calls) - 1  # it went on from window 2, not from 0
     o, r = res.observables, ref.observables
     assert o["steps"] == r["steps"]
     assert o["p_kPa"] == r["p_kPa"] and o["p_fix_kPa"] == r["p_fix_kPa"]
@@ -341,3 +341,83 @@ def test_kinetic_energy_criterion_decides_when_a_stage_stops_not_how_it_moves(de
     n = len(tr_t)
     assert [i["p_kPa"] for i in tr_t] == [i["p_kPa"] for i in tr_a[:n]]
     assert all(a["ke_ratio"] >= t["ke_ratio"] for t, a in zip(tr_t, tr_a[:n]))
+
+
+def _approach_with(card, speedup: float):
+    from thermodem.protocol.compress import approach
+
+    c = card.model_copy(
+        update={"compression": card.compression.model_copy(update={"gas_speedup_max": speedup})}
+    )
+    return approach(c.samples[0], c).observables
+
+
+def test_gas_speedup_follows_the_same_path_in_fewer_steps():
+    """compression.gas_speedup_max: the dilute gas compressed up to 100x faster (velocities
+    rescaled, time step lambda^-1/5) reaches 1 kPa at the same void ratio as at the card's
+    rate, within the scatter between realisations, in far fewer steps; the speed-up is over
+    before the gas first reaches the target, and the damped hold then sets the same e."""
+    ref, fast = [], []
+    for seed in (1, 2, 3, 4):
+        card = small_card(n=300, mu=0.1, p_T_kPa=(10.0,), seed=seed)
+        ref.append(_approach_with(card, 1.0))
+        fast.append(_approach_with(card, 100.0))
+    for o in fast:
+        assert 0 < o["gas_speedup_steps"] < o["undamped_steps"] < o["steps"]
+        assert o["gas_speedup_max"] == 100.0
+    for key in ("e_when_reached", "e", "Z"):
+        a = np.array([o[key] for o in ref])
+        b = np.array([o[key] for o in fast])
+        # no bias beyond the scatter between realisations (three standard errors of the
+        # difference of the means; measured: e 0.6492 against 0.6527, se 0.0047)
+        se = np.sqrt(a.var(ddof=1) / a.size + b.var(ddof=1) / b.size)
+        assert abs(b.mean() - a.mean()) < 3 * se, (key, a.mean(), b.mean(), se)
+        assert abs(b.mean() - a.mean()) < 0.02 * a.mean()
+    steps_ref = np.mean([o["undamped_steps"] for o in ref])
+    steps_fast = np.mean([o["undamped_steps"] for o in fast])
+    assert steps_fast < 0.5 * steps_ref
+
+
+def test_stage_density_scaling_caps_the_inertial_number():
+    """numerics.stage_max_inertial_number: a p_T stage whose inertial number at its rate cap and
+    starting stress would exceed the cap runs at the density scaling that gives exactly the cap;
+    the others keep numerics.density_scaling."""
+    from thermodem.protocol.compress import stage_scaling
+
+    card = small_card(p_T_kPa=(10.0, 100.0, 1000.0), stage_max_inertial_number=3e-4)
+    sample = card.samples[0]
+    rate = card.compression.max_strain_rate_per_s
+    d = 2 * sample.packing.radius_mm * 1e-3
+    rho = card.material.density_kg_m3
+    for p_T, p0 in ((10e3, 1e3), (100e3, 10e3)):
+        s = stage_scaling(card, sample, p_T)
+        assert s < card.numerics.density_scaling
+        assert rate * d * np.sqrt(rho * s / p0) == pytest.approx(3e-4, rel=1e-12)
+    assert stage_scaling(card, sample, 1000e3) == card.numerics.density_scaling
+    plain = small_card(p_T_kPa=(10.0, 100.0, 1000.0), stage_max_inertial_number=None)
+    assert stage_scaling(plain, plain.samples[0], 10e3) == plain.numerics.density_scaling
+
+
+def test_a_stage_at_another_density_scaling_continues_the_same_path(dense_frictional):
+    """A stage run at another density scaling than its parent rescales the velocities by
+    sqrt(s_old / s_new): the kinetic energy (the path at the new time scale) is kept, the
+    stage's state and observables record the new scaling."""
+    from thermodem.protocol.compress import compress_stage, rescale_density
+
+    card, stages = dense_frictional
+    st = stages[0][1].state.copy()
+    st.v[:] = np.random.default_rng(3).normal(size=st.v.shape) * 1e-4
+    st.omega[:] = np.random.default_rng(4).normal(size=st.omega.shape) * 0.1
+    ke0 = np.sum(st.mass[:, None] * st.v**2) + np.sum(st.inertia[:, None] * st.omega**2)
+    s0 = st.density_scale
+    rescale_density(st, s0 / 10)
+    ke1 = np.sum(st.mass[:, None] * st.v**2) + np.sum(st.inertia[:, None] * st.omega**2)
+    assert st.density_scale == s0 / 10
+    assert ke1 == pytest.approx(ke0, rel=1e-12)
+    c = card.model_copy(
+        update={"numerics": card.numerics.model_copy(update={"stage_max_inertial_number": 1e-4})}
+    )
+    res = compress_stage(stages[0][1].state.copy(), stages[0][1].history, 100e3, c.samples[0], c)
+    assert res.state.density_scale < card.numerics.density_scaling
+    assert res.observables["density_scaling"] == res.state.density_scale
+    assert abs(res.observables["p_kPa"] - 100.0) / 100.0 < c.compression.stress_tolerance

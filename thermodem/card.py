@@ -214,6 +214,26 @@ class CompressionCard(_Card):
         "reaches approach_kPa, then damping is activated while p is held there) or 'start' "
         "(damped from the first step).",
     )
+    gas_speedup_max: float = Field(
+        100.0,
+        ge=1,
+        le=1000,
+        description="Hard-sphere time rescaling of the approach [-] (1 = off): while the "
+        "compressed gas is far below approach_kPa its contacts are brief binary collisions, "
+        "whose outcome does not depend on the impact speed (Hertz-Mindlin with Coulomb "
+        "friction is self-similar, up to the overlap/R ~ 1e-5 of such impacts), so compressing "
+        "lambda times faster with velocities lambda times larger follows the same path in strain. lambda starts at this value and falls "
+        "to 1 as the gas's stress rises (gas_speedup_pressure_fraction); velocities are "
+        "rescaled with it. Needs local or no damping in the approach (README).",
+    )
+    gas_speedup_pressure_fraction: float = Field(
+        0.1,
+        gt=0,
+        lt=1,
+        description="The sped-up gas keeps its stress (contact + kinetic, which scales as "
+        "lambda^2) below this fraction of approach_kPa [-]: lambda = min(gas_speedup_max, "
+        "sqrt(fraction x approach / stress at lambda = 1)), never rising again.",
+    )
     servo_gain: float = Field(
         0.3, gt=0, le=1, description="Servo gain of the strain-rate controller [-], in (0, 1]."
     )
@@ -282,6 +302,21 @@ class CompressionCard(_Card):
             raise _FieldError(
                 ("approach_kPa",),
                 f"approach_kPa = {self.approach_kPa:g} must be below the smallest p_T ({min(self.p_T_kPa):g} kPa)",
+            )
+        return self
+
+    @model_validator(mode="after")
+    def _speedup_needs_rate_free_damping(self) -> CompressionCard:
+        if (
+            self.gas_speedup_max > 1
+            and self.approach_damping_from == "start"
+            and self.damping.model == "viscous"
+        ):
+            raise _FieldError(
+                ("gas_speedup_max",),
+                f"gas_speedup_max = {self.gas_speedup_max:g} needs a rate-free damping in the "
+                "approach: viscous damping from the start has a time scale of its own (set "
+                "approach_damping_from: reached, a local damping model, or gas_speedup_max: 1)",
             )
         return self
 
@@ -385,6 +420,25 @@ class NumericsCard(_Card):
         "rate the inertial number grows as sqrt(s); the default 1e5 with the paper's rates "
         "gives I ~ 5e-3 at 1 kPa; 1e4 (paper preset) gives e_T closer to Table 4 at 1.6-2.5x "
         "the approach steps (README).",
+    )
+    approach_density_scaling: float | None = Field(
+        None,
+        ge=1,
+        description="Density scaling of the approach stage alone (the gas compressed to "
+        "approach_kPa and held there) [-]; null = density_scaling. The approach is where the "
+        "inertial number is high (I ~ 5e-3 at 1 kPa with s = 1e5); every p_T stage after it "
+        "runs at density_scaling, its velocities rescaled by sqrt(s_approach / s) (the same "
+        "path at the new time scale). README: 'Density scaling per stage'.",
+    )
+    stage_max_inertial_number: float | None = Field(
+        3e-4,
+        gt=0,
+        description="Cap on the inertial number I = eps_dot d sqrt(rho s / p) of every p_T "
+        "stage at its rate cap and starting stress (the previous target) [-]: a stage whose "
+        "I at density_scaling would exceed it runs at the density scaling that gives this I "
+        "(velocities rescaled, see approach_density_scaling); null = density_scaling for every "
+        "stage. Below ~1e-3 is the quasi-static range; the default 3e-4 runs the paper's 10 "
+        "and 100 kPa stages at s = 8.3e3 and 8.3e4 (README).",
     )
     strain_rate_multiplier: float = Field(
         1.0,

@@ -188,6 +188,14 @@ class Engine:
         """Homogeneous strain rate of the cell per axis [1/s] (negative compresses)."""
         self.edot[:] = edot
 
+    def scale_velocities(self, factor: float) -> None:
+        """Multiply every velocity (fluctuation about the affine flow) and angular velocity by
+        ``factor``: a change of time scale of the trajectory (the gas speed-up, compress.py)."""
+        if not (factor > 0.0 and math.isfinite(factor)):
+            raise EngineError(f"scale_velocities: factor {factor} must be finite and > 0")
+        self.state.v *= factor
+        self.state.omega *= factor
+
     # ----------------------------------------------------------------- time step
     def critical_dt(self, overlap: float | None = None) -> float:
         """sqrt(m_min / k_max), k_max the Hertz tangent stiffness 2 E* sqrt(R* delta) at the

@@ -27,6 +27,9 @@ if TYPE_CHECKING:
 
 
 QUASI_STATIC_I = 1e-3  # inertial numbers below this are the quasi-static regime (GDR MiDi)
+# the gas speed-up keeps impact overlaps below this fraction of R*: a binary collision's outcome
+# then differs from the hard-sphere limit by ~6e-4 of the impact speed (test_engine)
+SPEEDUP_OVERLAP = 3e-3
 
 
 def engine_for(
@@ -73,8 +76,47 @@ def initial_state(sample: SampleCard, card: ExperimentCard) -> State:
             radius_spread=pk.radius_spread,
             material=mat,
         )
-    st.density_scale = card.numerics.density_scaling
+    st.density_scale = approach_scaling(card)
     return st
+
+
+def approach_scaling(card: ExperimentCard) -> float:
+    """The density scaling of the approach stage (numerics.approach_density_scaling)."""
+    num = card.numerics
+    return (
+        num.density_scaling
+        if num.approach_density_scaling is None
+        else num.approach_density_scaling
+    )
+
+
+def stage_scaling(card: ExperimentCard, sample: SampleCard, p_T: float) -> float:
+    """The density scaling of the p_T stage [p_T in Pa]: numerics.density_scaling, lowered so that
+    the stage's inertial number at its rate cap and starting stress (the previous target) stays
+    under numerics.stage_max_inertial_number."""
+    num = card.numerics
+    s = num.density_scaling
+    if num.stage_max_inertial_number is None:
+        return s
+    comp = card.compression
+    below = [p for p in [comp.approach_kPa * 1e3, *comp.p_T_Pa] if p < p_T]
+    p0 = max(below) if below else p_T
+    rate = comp.max_strain_rate_per_s * num.strain_rate_multiplier
+    d = 2.0 * sample.packing.radius_mm * 1e-3
+    # I = rate d sqrt(rho s / p0)  =>  s = (I / (rate d))^2 p0 / rho
+    s_I = (num.stage_max_inertial_number / (rate * d)) ** 2 * p0 / card.material.density_kg_m3
+    return max(1.0, min(s, s_I))
+
+
+def rescale_density(state: State, scale: float) -> State:
+    """``state`` with density scaling ``scale``: the same path at the new time scale, so
+    velocities and angular velocities are multiplied by sqrt(old / new) (kinetic energy kept)."""
+    if state.density_scale != scale:
+        f = math.sqrt(state.density_scale / scale)
+        state.v *= f
+        state.omega *= f
+        state.density_scale = scale
+    return state
 
 
 def lattice_stage(sample: SampleCard, card: ExperimentCard, p_T: float) -> StageResult:
@@ -147,6 +189,8 @@ def compress_to(
     tolerance_factor: float = 1.0,
     checkpoint: Checkpoint | None = None,
     undamped_until_reached: bool = False,
+    speedup: float = 1.0,
+    speedup_fraction: float = 0.1,
 ) -> tuple[StageResult, Engine]:
     """Servo the cell to the isotropic stress ``p_target`` [Pa] and hold it until equilibrium:
     |p - p_target|/p_target, the unbalanced-force ratio and the kinetic/elastic energy ratio all
@@ -154,7 +198,17 @@ def compress_to(
     ``undamped_until_reached`` the cell is first compressed at the rate cap with no damping
     until p first reaches ``p_target``, and the card's damping starts then (section 3.2). With
     ``checkpoint`` the stage saves itself every ``checkpoint.interval_s`` and continues from a
-    saved file."""
+    saved file.
+
+    ``speedup`` > 1 rescales time in the gas (``gas_speedup_max``): the cell is compressed
+    lambda times the rate cap with velocities lambda times those of the same path at the cap,
+    lambda = min(speedup, sqrt(speedup_fraction p_target / p_1)) with p_1 the gas's stress
+    (contact + kinetic) brought back to lambda = 1, never rising; at each fall of lambda the
+    velocities are scaled by the ratio and the time step is lambda^(-1/5) times the unscaled
+    one (a Hertz impact lambda times faster is that much shorter). For binary Hertz-Mindlin
+    collisions this is a change of scale, exact but for the turn of the contact normal during
+    an impact (of order overlap/R, ~1e-5 in the gas; test_engine); the stage cannot end, nor
+    its damping start, before lambda is 1."""
     comp = card.compression
     num = card.numerics
     t0 = time.perf_counter()
@@ -166,6 +220,16 @@ def compress_to(
     last = None
     i_max = 0.0  # largest inertial number I = eps_dot d sqrt(rho s / p) once the load is carried
     elapsed = 0.0  # wall time of earlier sessions of this stage
+    lam = float(speedup)  # hard-sphere time rescaling of the gas (1 = off)
+    if lam > 1.0:
+        # impacts must stay hard-sphere-like: the Hertz impact overlap at the affine closing
+        # speed of neighbours, lam * rate * d, at most SPEEDUP_OVERLAP R* (overlap ~ v^(4/5))
+        r_star = 0.5 * float(np.mean(state.radius0))
+        v1 = max_strain_rate * card.numerics.strain_rate_multiplier * 4.0 * r_star
+        m_star = 0.5 * float(np.mean(state.mass))
+        d1 = (15.0 * m_star * v1 * v1 / (16.0 * state.material.M * math.sqrt(r_star))) ** 0.4
+        lam = max(1.0, min(lam, (SPEEDUP_OVERLAP * r_star / d1) ** 1.25))
+    speedup_steps = 0  # steps taken with lam > 1
     if saved is None:
         eng = engine_for(state, history, mu, card, damping_of(comp.damping))
         steps0 = eng.steps
@@ -178,6 +242,8 @@ def compress_to(
             reached_at = (int(saved["loop_reached"][0]), float(saved["loop_reached"][1]))
             reached = True
         i_max, elapsed = float(saved["loop_floats"][0]), float(saved["loop_floats"][1])
+        if saved["loop_floats"].size > 2:
+            lam, speedup_steps = float(saved["loop_floats"][2]), int(saved["loop_ints"][2])
         if saved["loop_last"].size:
             last = (float(saved["loop_last"][0]), float(saved["loop_last"][1]))
     damped = eng.damping
@@ -196,16 +262,30 @@ def compress_to(
             checkpoint.save(
                 {
                     **eng.checkpoint(),
-                    "loop_ints": np.array([ok_streak, steps0]),
+                    "loop_ints": np.array([ok_streak, steps0, speedup_steps]),
                     "loop_reached": np.array(reached_at if reached_at is not None else []),
-                    "loop_floats": np.array([i_max, elapsed + time.perf_counter() - t0]),
+                    "loop_floats": np.array([i_max, elapsed + time.perf_counter() - t0, lam]),
                     "loop_last": np.array(last if last is not None else []),
                 }
             )
             saved_at = time.perf_counter()
         m = eng.measure()
         p = m["p"]
-        if not reached and p >= p_target:
+        if lam > 1.0:
+            p1 = (p + m["p_kinetic"]) / (lam * lam)  # the gas's stress on the path at lam = 1
+            new = lam
+            if p1 > 0.0:
+                new = min(lam, max(1.0, math.sqrt(speedup_fraction * p_target / p1)))
+            if m["max_overlap_ratio"] > 2.0 * SPEEDUP_OVERLAP:  # faster impacts than foreseen
+                new = min(new, max(1.0, lam * (SPEEDUP_OVERLAP / m["max_overlap_ratio"]) ** 1.25))
+            if p >= p_target:
+                new = 1.0
+            if new < lam:
+                eng.scale_velocities(new / lam)
+                lam = new
+                m = eng.measure()
+                p = m["p"]
+        if not reached and lam == 1.0 and p >= p_target:
             reached = True
             reached_at = (eng.steps - steps0, m["void_ratio"])
             eng.damping = damped  # damping is activated while p is held (section 3.2)
@@ -214,6 +294,7 @@ def compress_to(
         ke_ratio = kinetic_ratio(m, comp.kinetic_energy_criterion)
         good = (
             reached
+            and lam == 1.0
             and rel < comp.stress_tolerance * tolerance_factor
             and m["unbalanced_force_ratio"] < comp.unbalanced_force_tolerance * tolerance_factor
             and ke_ratio < comp.kinetic_energy_ratio_tolerance * tolerance_factor
@@ -231,6 +312,7 @@ def compress_to(
                     "steps": eng.steps - steps0,
                     "strain_rate": -float(eng.edot[0]),
                     "ke_ratio": ke_ratio,
+                    "speedup": lam,
                 }
             )
         if ok_streak >= comp.consecutive_checks:
@@ -244,6 +326,10 @@ def compress_to(
                 "compression.max_steps_per_stage or loosen the tolerances"
             )
         dt = eng.update_dt(None if m["n_contacts"] > 0.5 * state.n else d_est)
+        if lam > 1.0:
+            # impacts lam times faster are lam^(1/5) shorter (Hertz): the same steps per
+            # collision as on the path at lam = 1, so the sped-up run is that path rescaled
+            eng.dt = dt = dt * lam**-0.2
         k = m["stiffness_dp_deps"]
         # A packing that still rearranges is far softer than its contacts: when compressing
         # towards the target from below, use the secant stiffness dp/deps seen over the last
@@ -259,12 +345,14 @@ def compress_to(
         if reached and k > 0.0 and p > 0.1 * p_target:
             rate = comp.servo_gain * err / k / (n_check * dt)
         else:
-            rate = cap
-        rate = max(-cap, min(cap, rate))
+            rate = cap * lam
+        rate = max(-cap * lam, min(cap * lam, rate))
         if p > 0.1 * p_target:
             i_max = max(i_max, abs(rate) * diameter * math.sqrt(rho_s / p))
         eng.set_strain_rate(-rate)  # positive rate compresses
         eng.run(n_check)
+        if lam > 1.0:
+            speedup_steps += n_check
         last = (p, rate * n_check * dt)  # stress before, compressive strain applied
     eng.set_strain_rate(0.0)
     obs = observables(best)
@@ -278,8 +366,12 @@ def compress_to(
         ke_ratio=kinetic_ratio(best, comp.kinetic_energy_criterion),
         ke_ratio_rotational=kinetic_ratio(best, "rotational"),
         rebuilds=eng.rebuilds,
+        density_scaling=state.density_scale,
         method="servo",
     )
+    if speedup > 1.0:
+        obs["gas_speedup_max"] = float(speedup)
+        obs["gas_speedup_steps"] = speedup_steps
     if undamped_until_reached:
         obs["undamped_steps"] = reached_at[0]
         obs["e_when_reached"] = reached_at[1]
@@ -327,6 +419,8 @@ def approach(
         tolerance_factor=comp.approach_tolerance_factor,
         checkpoint=checkpoint,
         undamped_until_reached=comp.approach_damping_from == "reached",
+        speedup=comp.gas_speedup_max,
+        speedup_fraction=comp.gas_speedup_pressure_fraction,
     )
     return res
 
@@ -342,6 +436,7 @@ def compress_stage(
 ) -> StageResult:
     """One p_T stage from the previous stage's state. A fresh engine per stage, so a stage run
     from a snapshot gives the same bits as one run straight through."""
+    state = rescale_density(state, stage_scaling(card, sample, p_T))
     res, _ = compress_to(
         state,
         history,
