@@ -32,6 +32,7 @@ compression:
   approach_kPa: 1.0
   approach_max_strain_rate_per_s: 0.01
   max_strain_rate_per_s: 0.002
+  gas_speedup_max: 1     # the protocol its committed results were measured with (commit fadb7ba)
   damping: {model: local, coefficient: 0.10}
 heating:
   dT_K: [1, 10, 50]
@@ -40,4 +41,4 @@ release:                            # section 3.3, Release case
   mu: 0.35
   damping: {model: local, coefficient: 0.10}
 output: {snapshots: all, directory: results/sensitivity/random_release_seeds_ds1e4}
-numerics: {density_scaling: 1.0e+4, timestep_factor: 0.2}
+numerics: {density_scaling: 1.0e+4, timestep_factor: 0.2, stage_max_inertial_number: null}   # as measured (fadb7ba)

@@ -82,6 +82,8 @@ compression:
     model: local
     coefficient: 0.1
   approach_damping_from: reached
+  gas_speedup_max: 100.0
+  gas_speedup_pressure_fraction: 0.1
   servo_gain: 0.3
   servo_secant_floor: 0.02
   stress_tolerance: 0.001
@@ -111,6 +113,8 @@ numerics:
   preset: null
   timestep_factor: 0.2
   density_scaling: 100000.0
+  approach_density_scaling: null
+  stage_max_inertial_number: 0.0003
   strain_rate_multiplier: 1.0
   skin_diameters: 0.1
   check_interval_steps: 200
