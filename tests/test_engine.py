@@ -123,7 +123,7 @@ def test_oblique_frictional_collision_is_self_similar_in_impact_speed():
     divided by the impact speed is the same at any speed, up to the turn of the contact normal
     during the impact, a finite-size effect of order delta/R ~ v^(4/5). This is what lets the
     approach's dilute gas be run faster (compression.gas_speedup_max): its collisions are
-    binary, and delta/R ~ 1e-5 there."""
+    binary, and the speed-up keeps delta/R* below 3e-3."""
     speeds = (1e-3, 1e-2, 1e-1)
     outs = [_oblique_collision(v) for v in speeds]
     d = [

@@ -221,7 +221,7 @@ class CompressionCard(_Card):
         description="Hard-sphere time rescaling of the approach [-] (1 = off): while the "
         "compressed gas is far below approach_kPa its contacts are brief binary collisions, "
         "whose outcome does not depend on the impact speed (Hertz-Mindlin with Coulomb "
-        "friction is self-similar, up to the overlap/R ~ 1e-5 of such impacts), so compressing "
+        "friction is self-similar, up to ~overlap/R*, kept below 3e-3), so compressing "
         "lambda times faster with velocities lambda times larger follows the same path in strain. lambda starts at this value and falls "
         "to 1 as the gas's stress rises (gas_speedup_pressure_fraction); velocities are "
         "rescaled with it. Needs local or no damping in the approach (README).",

@@ -28,7 +28,7 @@ if TYPE_CHECKING:
 
 QUASI_STATIC_I = 1e-3  # inertial numbers below this are the quasi-static regime (GDR MiDi)
 # the gas speed-up keeps impact overlaps below this fraction of R*: a binary collision's outcome
-# then differs from the hard-sphere limit by ~6e-4 of the impact speed (test_engine)
+# then differs from the hard-sphere limit by ~1e-3 of the impact speed (~0.3 overlap/R*, test_engine)
 SPEEDUP_OVERLAP = 3e-3
 
 
@@ -207,7 +207,8 @@ def compress_to(
     velocities are scaled by the ratio and the time step is lambda^(-1/5) times the unscaled
     one (a Hertz impact lambda times faster is that much shorter). For binary Hertz-Mindlin
     collisions this is a change of scale, exact but for the turn of the contact normal during
-    an impact (of order overlap/R, ~1e-5 in the gas; test_engine); the stage cannot end, nor
+    an impact (~0.3 overlap/R*, test_engine; overlaps are kept below SPEEDUP_OVERLAP R*, ~2e-3
+    at the defaults); the stage cannot end, nor
     its damping start, before lambda is 1."""
     comp = card.compression
     num = card.numerics
