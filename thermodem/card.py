@@ -222,9 +222,10 @@ class CompressionCard(_Card):
         "compressed gas is far below approach_kPa its contacts are brief binary collisions, "
         "whose outcome does not depend on the impact speed (Hertz-Mindlin with Coulomb "
         "friction is self-similar, up to ~overlap/R*, kept below 3e-3), so compressing "
-        "lambda times faster with velocities lambda times larger follows the same path in strain. lambda starts at this value and falls "
-        "to 1 as the gas's stress rises (gas_speedup_pressure_fraction); velocities are "
-        "rescaled with it. Needs local or no damping in the approach (README).",
+        "lambda times faster with velocities lambda times larger follows the same path in "
+        "strain. lambda starts at this value and falls to 1 as the gas's stress rises "
+        "(gas_speedup_pressure_fraction); velocities are rescaled with it. Needs local or no "
+        "damping in the approach (README).",
     )
     gas_speedup_pressure_fraction: float = Field(
         0.1,
@@ -427,8 +428,9 @@ class NumericsCard(_Card):
         description="Density scaling of the approach stage alone (the gas compressed to "
         "approach_kPa and held there) [-]; null = density_scaling. The approach is where the "
         "inertial number is high (I ~ 5e-3 at 1 kPa with s = 1e5); every p_T stage after it "
-        "runs at density_scaling, its velocities rescaled by sqrt(s_approach / s) (the same "
-        "path at the new time scale). README: 'Density scaling per stage'.",
+        "runs at its own scaling s (density_scaling, capped by stage_max_inertial_number), its "
+        "velocities rescaled by sqrt(s_before / s) (the same path at the new time scale). "
+        "README: 'Density scaling per stage'.",
     )
     stage_max_inertial_number: float | None = Field(
         3e-4,
