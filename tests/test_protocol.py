@@ -421,3 +421,30 @@ def test_a_stage_at_another_density_scaling_continues_the_same_path(dense_fricti
     assert res.state.density_scale < card.numerics.density_scaling
     assert res.observables["density_scaling"] == res.state.density_scale
     assert abs(res.observables["p_kPa"] - 100.0) / 100.0 < c.compression.stress_tolerance
+
+
+def test_gas_speedup_is_held_down_where_impacts_would_not_be_hard_sphere_like(monkeypatch):
+    """Heavy particles and a fast cap (density scaling 1e7, 5 %/s, the runner tests' card):
+    impacts at lambda = 100 are far from hard-sphere-like, and without the impact-overlap cap the
+    run blows up; with it lambda starts near 4 (a Hertz impact at lambda rate d stays under
+    3e-3 R*) and the approach lands on 1 kPa. At the paper's settings the cap does not bind."""
+    from thermodem.dem.engine import EngineError
+    from thermodem.protocol import compress
+
+    card = small_card(n=150, mu=0.1, p_T_kPa=(10.0,), seed=1, density_scaling=1e7)
+    card = card.model_copy(
+        update={
+            "compression": card.compression.model_copy(
+                update={"approach_max_strain_rate_per_s": 0.05}
+            )
+        }
+    )
+    o = _approach_with(card, 100.0)
+    assert 3.0 < o["gas_speedup_start"] < 5.0
+    comp = card.compression
+    assert abs(o["p_kPa"] - 1.0) < comp.stress_tolerance * comp.approach_tolerance_factor
+    monkeypatch.setattr(compress, "SPEEDUP_OVERLAP", 1.0)  # no cap: lambda = 100 from the start
+    with pytest.raises(EngineError, match="unstable"):
+        _approach_with(card, 100.0)
+    paper = small_card(n=150, mu=0.1, p_T_kPa=(10.0,), seed=1)
+    assert _approach_with(paper, 100.0)["gas_speedup_start"] == 100.0

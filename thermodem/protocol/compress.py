@@ -230,6 +230,7 @@ def compress_to(
         m_star = 0.5 * float(np.mean(state.mass))
         d1 = (15.0 * m_star * v1 * v1 / (16.0 * state.material.M * math.sqrt(r_star))) ** 0.4
         lam = max(1.0, min(lam, (SPEEDUP_OVERLAP * r_star / d1) ** 1.25))
+    lam_start = lam
     speedup_steps = 0  # steps taken with lam > 1
     if saved is None:
         eng = engine_for(state, history, mu, card, damping_of(comp.damping))
@@ -372,6 +373,7 @@ def compress_to(
     )
     if speedup > 1.0:
         obs["gas_speedup_max"] = float(speedup)
+        obs["gas_speedup_start"] = lam_start  # after the impact-overlap cap
         obs["gas_speedup_steps"] = speedup_steps
     if undamped_until_reached:
         obs["undamped_steps"] = reached_at[0]
