@@ -139,12 +139,10 @@ class Engine:
             ft = np.zeros((k, 3))
         # the pair arrays are kept in the force pass's order: CSR rows cut into blocks, each
         # block's contacts first (see neighbors.closed_first); self.perm maps it to CSR order
-        self.perm = np.arange(k)
-        self.pi, self.pj = pi, pj
-        self._layout()
+        jslot = self._layout(pj)
         self.perm = nb.closed_first(self.bk, s.x, s.radius, s.box, pi, pj)
         self.pi, self.pj, self.ft = pi[self.perm], pj[self.perm], ft[self.perm]
-        self.jslot = self.jslot[self.perm]
+        self.jslot = jslot[self.perm]
         self.pf = np.zeros((k, 3))
         self.pkn = np.zeros(k)
         self.x_ref = s.x.copy()
@@ -159,15 +157,15 @@ class Engine:
         out[self.perm] = a
         return out
 
-    def _layout(self) -> None:
-        """The pair blocks and cross-block slots of the current list (see contact.py); the
-        blocks are cut from the CSR rows, ``jslot`` follows the pairs into the pass's order."""
-        self.nblock = nb.block_count(self.pj.shape[0])
+    def _layout(self, pj_csr: np.ndarray) -> np.ndarray:
+        """The pair blocks and cross-block slots (see contact.py) of the list whose j column in
+        CSR order is ``pj_csr``; returns each pair's slot ``jslot``, in CSR order."""
+        self.nblock = nb.block_count(pj_csr.shape[0])
         self.bp, self.bk, self.bs, jslot, self.rptr, self.rslot = nb.block_layout(
-            self.state.n, self.ptr, self._csr(self.pj), self.nblock
+            self.state.n, self.ptr, pj_csr, self.nblock
         )
-        self.jslot = jslot[self.perm]
         self.buf = np.zeros((max(int(self.bs[-1]), 1), 6))
+        return jslot
 
     def _skin_budget(self) -> float:
         growth = float(np.max(self.state.radius - self.r_ref))
@@ -385,7 +383,7 @@ class Engine:
         for k in cls._SCALARS:
             v = data[f"engine_{k}"].item()
             setattr(eng, k, int(v) if k in ("steps", "rebuilds") else float(v))
-        eng._layout()
+        eng.jslot = eng._layout(eng._csr(eng.pj))[eng.perm]
         return eng
 
     def history(self) -> ContactHistory:
