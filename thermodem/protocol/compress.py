@@ -177,6 +177,19 @@ def expected_overlap(p: float, radius: float, M: float, e: float = 0.7, Z: float
     return radius * (3.0 * math.sqrt(2.0) * math.pi / M * (1.0 + e) / Z * max(p, 1.0)) ** (2 / 3)
 
 
+def speedup_start(speedup: float, state: State, rate: float) -> float:
+    """The gas speed-up's starting lambda: ``speedup``, lowered so that impacts stay
+    hard-sphere-like, i.e. the Hertz impact overlap at the affine closing speed of neighbours,
+    lambda x ``rate`` x d, at most SPEEDUP_OVERLAP R* (overlap ~ v^(4/5))."""
+    if speedup <= 1.0:
+        return float(speedup)
+    r_star = 0.5 * float(np.mean(state.radius0))
+    v1 = rate * 4.0 * r_star
+    m_star = 0.5 * float(np.mean(state.mass))
+    d1 = (15.0 * m_star * v1 * v1 / (16.0 * state.material.M * math.sqrt(r_star))) ** 0.4
+    return max(1.0, min(float(speedup), (SPEEDUP_OVERLAP * r_star / d1) ** 1.25))
+
+
 def compress_to(
     state: State,
     history: ContactHistory | None,
@@ -221,16 +234,8 @@ def compress_to(
     last = None
     i_max = 0.0  # largest inertial number I = eps_dot d sqrt(rho s / p) once the load is carried
     elapsed = 0.0  # wall time of earlier sessions of this stage
-    lam = float(speedup)  # hard-sphere time rescaling of the gas (1 = off)
-    if lam > 1.0:
-        # impacts must stay hard-sphere-like: the Hertz impact overlap at the affine closing
-        # speed of neighbours, lam * rate * d, at most SPEEDUP_OVERLAP R* (overlap ~ v^(4/5))
-        r_star = 0.5 * float(np.mean(state.radius0))
-        v1 = max_strain_rate * card.numerics.strain_rate_multiplier * 4.0 * r_star
-        m_star = 0.5 * float(np.mean(state.mass))
-        d1 = (15.0 * m_star * v1 * v1 / (16.0 * state.material.M * math.sqrt(r_star))) ** 0.4
-        lam = max(1.0, min(lam, (SPEEDUP_OVERLAP * r_star / d1) ** 1.25))
-    lam_start = lam
+    cap = max_strain_rate * num.strain_rate_multiplier
+    lam = lam_start = speedup_start(speedup, state, cap)  # time rescaling of the gas (1 = off)
     speedup_steps = 0  # steps taken with lam > 1
     if saved is None:
         eng = engine_for(state, history, mu, card, damping_of(comp.damping))
@@ -253,7 +258,6 @@ def compress_to(
         eng.damping = Damping("none", 0.0)
     state = eng.state
     saved_at = time.perf_counter()
-    cap = max_strain_rate * num.strain_rate_multiplier
     radius = float(np.mean(state.radius0))
     d_est = expected_overlap(p_target, radius, state.material.M)
     n_check = num.check_interval_steps
