@@ -31,4 +31,4 @@ release:                            # section 3.3, Release case
   mu: 0.35
   damping: {model: local, coefficient: 0.10}
 output: {snapshots: all, directory: results/sensitivity/random_release_fast}   # not under results/ directly: thermodem table would average it in
-numerics: {preset: fast, stage_max_inertial_number: null}   # as measured (fadb7ba)
+numerics: {preset: fast, stage_max_inertial_number: null, approach_max_inertial_number: null}   # as measured (fadb7ba)

@@ -41,4 +41,4 @@ release:                            # section 3.3, Release case
   mu: 0.35
   damping: {model: local, coefficient: 0.10}
 output: {snapshots: all, directory: results/sensitivity/random_release_seeds_ds1e4}
-numerics: {density_scaling: 1.0e+4, timestep_factor: 0.2, stage_max_inertial_number: null}   # as measured (fadb7ba)
+numerics: {density_scaling: 1.0e+4, timestep_factor: 0.2, stage_max_inertial_number: null, approach_max_inertial_number: null}   # as measured (fadb7ba)

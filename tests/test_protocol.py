@@ -344,12 +344,38 @@ def test_kinetic_energy_criterion_decides_when_a_stage_stops_not_how_it_moves(de
 
 
 def _approach_with(card, speedup: float):
+    """The approach with gas_speedup_max = ``speedup`` and lambda >= 1 (no slowed jamming)."""
     from thermodem.protocol.compress import approach
 
     c = card.model_copy(
-        update={"compression": card.compression.model_copy(update={"gas_speedup_max": speedup})}
+        update={
+            "compression": card.compression.model_copy(update={"gas_speedup_max": speedup}),
+            "numerics": card.numerics.model_copy(update={"approach_max_inertial_number": None}),
+        }
     )
     return approach(c.samples[0], c).observables
+
+
+def test_slowed_approach_jams_quasi_statically_where_the_hot_one_is_compacted_by_its_hold():
+    """numerics.approach_max_inertial_number: lambda falls below 1 as the undamped gas's stress
+    rises, down to the floor that gives I = 3e-4 at 1 kPa. Nearly frictionless spheres (mu =
+    0.01) then reach 1 kPa jammed, at the void ratio their damped hold ends at (measured, N =
+    300: within 0.0007-0.0015), whereas at I = 5e-3 (lambda >= 1) the gas reaches 1 kPa hot
+    and loose (e 0.66-0.68) and the hold compacts it by 0.07-0.09."""
+    from thermodem.protocol.compress import approach
+
+    for seed in (1, 3):
+        card = small_card(n=300, mu=0.01, p_T_kPa=(10.0,), seed=seed)
+        slow = approach(card.samples[0], card).observables
+        hot = _approach_with(card, 100.0)
+        # the floor: I = lambda rate d sqrt(rho s / p_a), rate 1 %/s, d = 1 mm, s = 1e5
+        i_cap = 0.01 * 1e-3 * np.sqrt(2700.0 * 1e5 / 1e3)
+        assert slow["gas_speedup_min"] == pytest.approx(3e-4 / i_cap, rel=1e-12)
+        assert 0 < slow["gas_slow_steps"] < slow["undamped_steps"]
+        assert "gas_speedup_min" not in hot
+        assert 0.0 <= slow["e_when_reached"] - slow["e"] < 0.003, (seed, slow)
+        assert hot["e_when_reached"] - hot["e"] > 0.05, (seed, hot)
+        assert abs(slow["e"] - hot["e"]) < 0.015
 
 
 def test_gas_speedup_follows_the_same_path_in_fewer_steps():

@@ -419,8 +419,9 @@ class NumericsCard(_Card):
         ge=1,
         description="Density scaling s >= 1: m = s rho (4/3) pi R^3 [-]. At a given strain "
         "rate the inertial number grows as sqrt(s); the default 1e5 with the paper's rates "
-        "gives I ~ 5e-3 at 1 kPa; 1e4 (paper preset) gives e_T closer to Table 4 at 1.6-2.5x "
-        "the approach steps (README).",
+        "gives I ~ 5e-3 at the approach's rate cap at 1 kPa, lowered where the gas jams "
+        "(approach_max_inertial_number) and in the p_T stages (stage_max_inertial_number); "
+        "README, 'Speed knobs'.",
     )
     approach_density_scaling: float | None = Field(
         None,
@@ -441,6 +442,18 @@ class NumericsCard(_Card):
         "(velocities rescaled, see approach_density_scaling); null = density_scaling for every "
         "stage. Below ~1e-3 is the quasi-static range; the default 3e-4 runs the paper's 10 "
         "and 100 kPa stages at s = 8.3e3 and 8.3e4 (README).",
+    )
+    approach_max_inertial_number: float | None = Field(
+        3e-4,
+        gt=0,
+        description="Cap on the inertial number at which the undamped approach jams [-]: "
+        "while the gas's stress rises towards approach_kPa its time rescaling lambda "
+        "(compression.gas_speedup_max) may fall below 1, compression rate and velocities "
+        "together, down to the lambda that gives I = lambda eps_dot d sqrt(rho s / p_a) = this "
+        "at the approach stress (the same path as density scaling lambda^2 s, where the gas "
+        "jams, at no cost in the dilute gas); lambda is 1 again from the first p >= "
+        "approach_kPa, when damping starts. null = lambda >= 1 (I ~ 5e-3 at s = 1e5). Applies "
+        "with approach_damping_from: reached (README 'Where the approach jams').",
     )
     strain_rate_multiplier: float = Field(
         1.0,

@@ -115,6 +115,7 @@ numerics:
   density_scaling: 100000.0
   approach_density_scaling: null
   stage_max_inertial_number: 0.0003
+  approach_max_inertial_number: 0.0003
   strain_rate_multiplier: 1.0
   skin_diameters: 0.1
   check_interval_steps: 200

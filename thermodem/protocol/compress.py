@@ -204,6 +204,7 @@ def compress_to(
     undamped_until_reached: bool = False,
     speedup: float = 1.0,
     speedup_fraction: float = 0.1,
+    speedup_min: float = 1.0,
 ) -> tuple[StageResult, Engine]:
     """Servo the cell to the isotropic stress ``p_target`` [Pa] and hold it until equilibrium:
     |p - p_target|/p_target, the unbalanced-force ratio and the kinetic/elastic energy ratio all
@@ -222,7 +223,15 @@ def compress_to(
     collisions this is a change of scale, exact but for the turn of the contact normal during
     an impact (~0.3 overlap/R*, test_engine; overlaps are kept below SPEEDUP_OVERLAP R*, ~2e-3
     at the defaults); the stage cannot end, nor
-    its damping start, before lambda is 1."""
+    its damping start, before lambda is 1.
+
+    ``speedup_min`` < 1 (``numerics.approach_max_inertial_number``, with
+    ``undamped_until_reached``) lets lambda fall on below 1, down to ``speedup_min``, as the
+    gas's stress rises: where the gas jams it is compressed that much slower with velocities
+    that much smaller (with contacts, the same dimensionless path as density scaling
+    lambda^2 s: the same inertial number, the same steps per contact period; the time step
+    is not enlarged). Damping starts, and lambda is 1 again, when p first reaches
+    ``p_target`` at ``speedup_min``."""
     comp = card.compression
     num = card.numerics
     t0 = time.perf_counter()
@@ -236,7 +245,9 @@ def compress_to(
     elapsed = 0.0  # wall time of earlier sessions of this stage
     cap = max_strain_rate * num.strain_rate_multiplier
     lam = lam_start = speedup_start(speedup, state, cap)  # time rescaling of the gas (1 = off)
+    lam_min = min(1.0, float(speedup_min)) if undamped_until_reached else 1.0
     speedup_steps = 0  # steps taken with lam > 1
+    slow_steps = 0  # steps taken with lam < 1 (approach_max_inertial_number)
     if saved is None:
         eng = engine_for(state, history, mu, card, damping_of(comp.damping))
         steps0 = eng.steps
@@ -251,6 +262,8 @@ def compress_to(
         i_max, elapsed = float(saved["loop_floats"][0]), float(saved["loop_floats"][1])
         if saved["loop_floats"].size > 2:
             lam, speedup_steps = float(saved["loop_floats"][2]), int(saved["loop_ints"][2])
+        if saved["loop_ints"].size > 3:
+            slow_steps = int(saved["loop_ints"][3])
         if saved["loop_last"].size:
             last = (float(saved["loop_last"][0]), float(saved["loop_last"][1]))
     damped = eng.damping
@@ -268,7 +281,7 @@ def compress_to(
             checkpoint.save(
                 {
                     **eng.checkpoint(),
-                    "loop_ints": np.array([ok_streak, steps0, speedup_steps]),
+                    "loop_ints": np.array([ok_streak, steps0, speedup_steps, slow_steps]),
                     "loop_reached": np.array(reached_at if reached_at is not None else []),
                     "loop_floats": np.array([i_max, elapsed + time.perf_counter() - t0, lam]),
                     "loop_last": np.array(last if last is not None else []),
@@ -277,23 +290,26 @@ def compress_to(
             saved_at = time.perf_counter()
         m = eng.measure()
         p = m["p"]
-        if lam > 1.0:
+        if lam > lam_min and (lam > 1.0 or not reached):
             p1 = (p + m["p_kinetic"]) / (lam * lam)  # the gas's stress on the path at lam = 1
             new = lam
             if p1 > 0.0:
-                new = min(lam, max(1.0, math.sqrt(speedup_fraction * p_target / p1)))
+                new = min(lam, max(lam_min, math.sqrt(speedup_fraction * p_target / p1)))
             if m["max_overlap_ratio"] > 2.0 * SPEEDUP_OVERLAP:  # faster impacts than foreseen
-                new = min(new, max(1.0, lam * (SPEEDUP_OVERLAP / m["max_overlap_ratio"]) ** 1.25))
+                new = min(
+                    new, max(lam_min, lam * (SPEEDUP_OVERLAP / m["max_overlap_ratio"]) ** 1.25)
+                )
             if p >= p_target:
-                new = 1.0
+                new = lam_min
             if new < lam:
                 eng.scale_velocities(new / lam)
                 lam = new
                 m = eng.measure()
                 p = m["p"]
-        if not reached and lam == 1.0 and p >= p_target:
+        if not reached and lam == lam_min and p >= p_target:
             reached = True
             reached_at = (eng.steps - steps0, m["void_ratio"])
+            lam = 1.0
             eng.damping = damped  # damping is activated while p is held (section 3.2)
         err = p_target - p
         rel = abs(err) / p_target
@@ -359,6 +375,8 @@ def compress_to(
         eng.run(n_check)
         if lam > 1.0:
             speedup_steps += n_check
+        elif lam < 1.0:
+            slow_steps += n_check
         last = (p, rate * n_check * dt)  # stress before, compressive strain applied
     eng.set_strain_rate(0.0)
     obs = observables(best)
@@ -379,6 +397,9 @@ def compress_to(
         obs["gas_speedup_max"] = float(speedup)
         obs["gas_speedup_start"] = lam_start  # after the impact-overlap cap
         obs["gas_speedup_steps"] = speedup_steps
+    if lam_min < 1.0:
+        obs["gas_speedup_min"] = lam_min
+        obs["gas_slow_steps"] = slow_steps
     if undamped_until_reached:
         obs["undamped_steps"] = reached_at[0]
         obs["e_when_reached"] = reached_at[1]
@@ -428,8 +449,24 @@ def approach(
         undamped_until_reached=comp.approach_damping_from == "reached",
         speedup=comp.gas_speedup_max,
         speedup_fraction=comp.gas_speedup_pressure_fraction,
+        speedup_min=approach_speedup_min(sample, card),
     )
     return res
+
+
+def approach_speedup_min(sample: SampleCard, card: ExperimentCard) -> float:
+    """The floor of the gas time rescaling lambda in the undamped approach
+    (numerics.approach_max_inertial_number): lambda x the rate cap gives that inertial number
+    I = lambda eps_dot d sqrt(rho s / p_a) at the approach stress; 1 when unset or above."""
+    num = card.numerics
+    if num.approach_max_inertial_number is None:
+        return 1.0
+    comp = card.compression
+    rate = comp.approach_max_strain_rate_per_s * num.strain_rate_multiplier
+    d = 2.0 * sample.packing.radius_mm * 1e-3
+    rho_s = card.material.density_kg_m3 * approach_scaling(card)
+    i_cap = rate * d * math.sqrt(rho_s / (comp.approach_kPa * 1e3))
+    return min(1.0, num.approach_max_inertial_number / i_cap)
 
 
 def compress_stage(
