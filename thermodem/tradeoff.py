@@ -29,6 +29,7 @@ LADDER: list[tuple[str, dict[str, Any], float]] = [
     (f"dt factor {PRESETS['fast']['timestep_factor']:g} (fast preset)", dict(PRESETS["fast"]), 1.0),
     ("fast preset + tolerances x10", dict(PRESETS["fast"]), 10.0),
     ("s=1e6, dt 0.35", {"density_scaling": 1e6, "timestep_factor": 0.35}, 1.0),
+    ("approach I cap off", {"density_scaling": 1e5, "approach_max_inertial_number": None}, 1.0),
 ]
 
 TOLERANCES = ("stress_tolerance", "unbalanced_force_tolerance", "kinetic_energy_ratio_tolerance")
