@@ -474,3 +474,35 @@ def test_gas_speedup_is_held_down_where_impacts_would_not_be_hard_sphere_like(mo
         _approach_with(card, 100.0)
     paper = small_card(n=150, mu=0.1, p_T_kPa=(10.0,), seed=1)
     assert _approach_with(paper, 100.0)["gas_speedup_start"] == 100.0
+
+
+def test_implied_inertial_numbers_and_the_quasi_static_warning():
+    """The a-priori inertial number I = rate d sqrt(rho s / p) of each loaded compression phase
+    (glass, d = 1 mm, the paper's rates, s = 1e5): the undamped approach jams at the card's cap
+    (3e-4), its damped hold may run at 1 %/s at 1 kPa (5.2e-3: the one warning), the p_T stages
+    at most 3e-4 (stage cap; 1000 kPa at s = 1e5 is 1.04e-4). Lowering the approach's rate cap
+    10x brings the hold to 5.2e-4 and the warning goes."""
+    from thermodem.card import load_card
+    from thermodem.protocol.compress import implied_inertial_numbers, inertial_warnings
+
+    card = load_card("experiments/random_release.yaml")
+    got = dict(implied_inertial_numbers(card, card.samples[0]))
+    hold = 0.01 * 1e-3 * np.sqrt(2700.0 * 1e5 / 1e3)
+    assert got["approach: jamming"] == pytest.approx(3e-4, rel=1e-12)
+    assert got["approach: damped hold"] == pytest.approx(hold, rel=1e-12)
+    assert got["10 kPa"] == pytest.approx(3e-4, rel=1e-12)
+    assert got["100 kPa"] == pytest.approx(3e-4, rel=1e-12)
+    assert got["1000 kPa"] == pytest.approx(0.002 * 1e-3 * np.sqrt(2700.0 * 1e5 / 1e5), rel=1e-12)
+    (w,) = inertial_warnings(card)
+    assert w.startswith("dense, medium, loose: approach: damped hold") and "0.0052" in w
+    slow = card.model_copy(
+        update={
+            "compression": card.compression.model_copy(
+                update={"approach_max_strain_rate_per_s": 0.001}
+            )
+        }
+    )
+    assert dict(implied_inertial_numbers(slow, slow.samples[0]))["approach: damped hold"] == (
+        pytest.approx(hold / 10, rel=1e-12)
+    )
+    assert inertial_warnings(slow) == []

@@ -263,6 +263,7 @@ def validate(
                 f"{path}: ok ({len(card.samples)} sample(s), {len(card.compression.p_T_kPa)} p_T, "
                 f"{len(card.heating.dT_K)} dT, modes {'/'.join(card.heating.modes)})"
             )
+            _warn_inertial([(card, str(path))], err=False)
     if n_bad:
         typer.echo(f"{n_bad} of {len(cards)} card(s) invalid", err=True)
         raise typer.Exit(EXIT_PROBLEM)
@@ -303,6 +304,15 @@ def _console():
     if not console.is_terminal:
         console.width = max(console.width, 150)
     return console
+
+
+def _warn_inertial(loaded, err: bool = True) -> None:
+    """Print a warning for each loaded compression phase beyond the quasi-static range."""
+    from thermodem.protocol.compress import inertial_warnings
+
+    for card, _ in loaded:
+        for w in inertial_warnings(card):
+            typer.echo(f"warning: {card.name}: {w}", err=err)
 
 
 def _load_cards(cards: list[Path]):
@@ -363,6 +373,7 @@ def run(
     Every card is validated first (any problem: exit 2, nothing written). Finished tasks are never
     recomputed: a rerun resumes where the last one stopped. Exit 1 if a task failed."""
     loaded = _load_cards(cards)
+    _warn_inertial(loaded)
     from thermodem import report
     from thermodem.runner import RunnerError
     from thermodem.runner import run as run_cards

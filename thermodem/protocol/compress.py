@@ -241,7 +241,7 @@ def compress_to(
     reached_at = None  # (steps, e) when the undamped compression first reached p_target
     best = None
     last = None
-    i_max = 0.0  # largest inertial number I = eps_dot d sqrt(rho s / p) once the load is carried
+    i_max = 0.0  # largest I = eps_dot d sqrt(rho s / p) once the load is carried (and reached)
     elapsed = 0.0  # wall time of earlier sessions of this stage
     cap = max_strain_rate * num.strain_rate_multiplier
     lam = lam_start = speedup_start(speedup, state, cap)  # time rescaling of the gas (1 = off)
@@ -369,7 +369,7 @@ def compress_to(
         else:
             rate = cap * lam
         rate = max(-cap * lam, min(cap * lam, rate))
-        if p > 0.1 * p_target:
+        if reached and p > 0.1 * p_target:  # a loaded packing (an undamped gas is not one)
             i_max = max(i_max, abs(rate) * diameter * math.sqrt(rho_s / p))
         eng.set_strain_rate(-rate)  # positive rate compresses
         eng.run(n_check)
@@ -403,9 +403,51 @@ def compress_to(
     if undamped_until_reached:
         obs["undamped_steps"] = reached_at[0]
         obs["e_when_reached"] = reached_at[1]
+    obs["inertial_number_max"] = i_max  # measured, from the first check at p >= p_target
     if eng.warnings:
         obs["warnings"] = "; ".join(eng.warnings)
     return StageResult(state, eng.history(), obs), eng
+
+
+def implied_inertial_numbers(card: ExperimentCard, sample: SampleCard) -> list[tuple[str, float]]:
+    """(phase, I) of each loaded compression phase of a random sample, a priori: I = rate x d x
+    sqrt(rho s / p) at the phase's rate cap and reference stress (the approach stress for the
+    approach's jamming and hold, the previous target for a p_T stage), with its density scaling."""
+    comp = card.compression
+    num = card.numerics
+    d = 2.0 * sample.packing.radius_mm * 1e-3
+    rho = card.material.density_kg_m3
+    p_a = comp.approach_kPa * 1e3
+    a_rate = comp.approach_max_strain_rate_per_s * num.strain_rate_multiplier
+    i_hold = a_rate * d * math.sqrt(rho * approach_scaling(card) / p_a)
+    out = []
+    if comp.approach_damping_from == "reached":
+        out.append(("approach: jamming", i_hold * approach_speedup_min(sample, card)))
+    out.append(("approach: damped hold", i_hold))
+    rate = comp.max_strain_rate_per_s * num.strain_rate_multiplier
+    previous = p_a
+    for p in comp.p_T_Pa:
+        s = stage_scaling(card, sample, p)
+        out.append((f"{p / 1e3:g} kPa", rate * d * math.sqrt(rho * s / previous)))
+        previous = p
+    return out
+
+
+def inertial_warnings(card: ExperimentCard) -> list[str]:
+    """Warnings for the loaded compression phases of the card's random samples whose a-priori
+    inertial number is beyond the quasi-static range (I > QUASI_STATIC_I), one per phase."""
+    seen: dict[tuple[str, float], list[str]] = {}
+    for sample in card.samples:
+        if sample.packing.kind != "random":
+            continue
+        for phase, i in implied_inertial_numbers(card, sample):
+            if i > QUASI_STATIC_I:
+                seen.setdefault((phase, round(i, 12)), []).append(sample.name)
+    return [
+        f"{', '.join(names)}: {phase}: inertial number at the rate cap I = {i:.2g} > "
+        f"{QUASI_STATIC_I:g}, beyond the quasi-static range (README 'Speed knobs')"
+        for (phase, i), names in seen.items()
+    ]
 
 
 def compress_chain(
