@@ -506,3 +506,31 @@ def test_implied_inertial_numbers_and_the_quasi_static_warning():
         pytest.approx(hold / 10, rel=1e-12)
     )
     assert inertial_warnings(slow) == []
+
+
+def test_approach_interrupted_while_its_gas_is_slowed_resumes_bit_for_bit(tmp_path):
+    """An approach checkpointed at every check and interrupted while lambda < 1 (the gas slowed
+    where it jams, approach_max_inertial_number) continues from its file to the same bits as an
+    uninterrupted run: lambda, the slowed steps and the undamped phase come back with it."""
+    from thermodem.protocol.api import Checkpoint
+    from thermodem.protocol.compress import approach
+
+    card = small_card(n=300, mu=0.01, p_T_kPa=(10.0,), seed=2)
+    ref = approach(card.samples[0], card)
+    slowed = []
+
+    def interrupt(info):
+        if info["speedup"] < 1.0:
+            slowed.append(info["speedup"])
+            if len(slowed) == 5:
+                raise _Stop
+
+    ck = Checkpoint(tmp_path / "approach.partial.npz", "a", interval_s=0.0)
+    with pytest.raises(_Stop):
+        approach(card.samples[0], card, interrupt, checkpoint=ck)
+    assert slowed[-1] < 1.0 and ck.load() is not None
+    res = approach(card.samples[0], card, checkpoint=Checkpoint(ck.path, "a", interval_s=1e9))
+    for key in ("steps", "undamped_steps", "gas_slow_steps", "gas_speedup_steps", "e"):
+        assert res.observables[key] == ref.observables[key], key
+    assert np.array_equal(res.state.x, ref.state.x)
+    assert np.array_equal(res.history.ft, ref.history.ft)
