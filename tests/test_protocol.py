@@ -534,3 +534,39 @@ def test_approach_interrupted_while_its_gas_is_slowed_resumes_bit_for_bit(tmp_pa
         assert res.observables[key] == ref.observables[key], key
     assert np.array_equal(res.state.x, ref.state.x)
     assert np.array_equal(res.history.ft, ref.history.ft)
+
+
+def test_fix_difference_at_small_dT_is_the_width_of_the_force_distribution(dense_frictional):
+    """Hertz contacts, centres fixed, equal spheres: to first order in the overlap change,
+    dp_DEM = (1/3V) (3/2) d_delta K^(2/3) sum l f^(1/3), while eq. (14) puts the measured p_T on
+    N_c contacts of one force F = sum l f / (2R N_c), so (dp_eq14 - dp_DEM) / dp_DEM ->
+    (2R N_c)^(2/3) (sum l f)^(1/3) / sum l f^(1/3) - 1 = <f>^(1/3) / <f^(1/3)> - 1 (l = 2R) as
+    dT -> 0: Table 5 at small dT measures the spread of the contact forces (N = 200, 100 kPa:
+    5.08 %; measured residual 0.0024 pp at dT = 0.01 K, 0.0006 at 0.001 K)."""
+    card, stages = dense_frictional
+    _, res = stages[-1]
+    o = res.observables
+    p_T = o["p_kPa"] * 1e3
+    M = theory.material_variable(card.material.G_GPa * 1e9, card.material.nu)
+    P = theory.packing_variable(o["e"], o["Z"])
+    eng = Engine(res.state.copy(), res.history, mu=0.1)
+    eng.evaluate()
+    c = eng.contacts()
+    closed = c["overlap"] > 0.0
+    assert closed.sum() == pytest.approx(o["Z"] * res.state.n / 2, abs=0.5)
+    f = c["overlap"][closed] ** 1.5  # Hertz: f ∝ delta^(3/2); the constant cancels
+    lever = np.linalg.norm(c["branch"][closed], axis=1)
+    two_r = 2.0 * res.state.radius0[0]
+    width = (closed.sum() * two_r) ** (2 / 3) * np.sum(lever * f) ** (1 / 3)
+    width = width / np.sum(lever * f ** (1 / 3)) - 1.0
+    assert width > 0.01  # a random packing's forces are far from uniform
+    residual = []
+    for dT in (0.01, 0.001):
+        fix = heat(res.state, res.history, dT, "fix", card, p_T, 0.1)
+        dp = fix.observables["dp_kPa"] * 1e3
+        dp_ana = theory.delta_p(p_T, dT, M, P, card.material.alpha_per_K)
+        residual.append(abs((dp_ana - dp) / dp - width))
+    assert residual[1] < 5e-5  # 0.005 percentage point
+    assert residual[1] < 0.5 * residual[0]  # and it vanishes with dT
+    plain = np.mean(f) ** (1 / 3) / np.mean(f ** (1 / 3)) - 1.0
+    assert plain == pytest.approx(width, abs=5e-4)  # the levers barely matter (delta << R)
