@@ -403,7 +403,7 @@ def compress_to(
     if undamped_until_reached:
         obs["undamped_steps"] = reached_at[0]
         obs["e_when_reached"] = reached_at[1]
-    obs["inertial_number_max"] = i_max  # measured, from the first check at p >= p_target
+    obs["inertial_number_max"] = i_max  # measured; the undamped approach: once p >= p_target
     if eng.warnings:
         obs["warnings"] = "; ".join(eng.warnings)
     return StageResult(state, eng.history(), obs), eng
