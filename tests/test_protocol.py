@@ -115,19 +115,27 @@ def test_release_on_perfect_lattice_leaves_p_unchanged():
     assert rel.observables["max_displacement_m"] < 1e-12
 
 
-def test_random_fix_overestimate_and_release_relaxation(dense_frictional):
-    """Fix difference > 0 at dT = 1 K (force inhomogeneity, section 4.2.1); Release p < Fix p."""
-    card, stages = dense_frictional
-    _, res = stages[-1]
+def _fix_difference(card, res, dT: float) -> tuple[float, float]:
+    """(Table 5 difference (dp_eq14 - dp_DEM) / dp_DEM, dp_DEM [Pa]) of a Fix heating of the
+    compressed ``res`` by ``dT``, eq. (14) from its measured p_T, e_T and Z_T."""
     o = res.observables
     p_T = o["p_kPa"] * 1e3
     M = theory.material_variable(card.material.G_GPa * 1e9, card.material.nu)
     P = theory.packing_variable(o["e"], o["Z"])
-    fix = heat(res.state, res.history, 1.0, "fix", card, p_T, 0.1)
-    dp_ana = theory.delta_p(p_T, 1.0, M, P, card.material.alpha_per_K)
+    fix = heat(res.state, res.history, dT, "fix", card, p_T, 0.1)
     dp_fix = fix.observables["dp_kPa"] * 1e3
+    dp_ana = theory.delta_p(p_T, dT, M, P, card.material.alpha_per_K)
+    return (dp_ana - dp_fix) / dp_fix, dp_fix
+
+
+def test_random_fix_overestimate_and_release_relaxation(dense_frictional):
+    """Fix difference > 0 at dT = 1 K (force inhomogeneity, section 4.2.1); Release p < Fix p."""
+    card, stages = dense_frictional
+    _, res = stages[-1]
+    p_T = res.observables["p_kPa"] * 1e3
+    difference, dp_fix = _fix_difference(card, res, 1.0)
     assert dp_fix > 0
-    assert (dp_ana - dp_fix) / dp_fix > 0.0
+    assert difference > 0.0
     rel = heat(res.state, res.history, 10.0, "release", card, p_T, 0.1)
     fix10 = heat(res.state, res.history, 10.0, "fix", card, p_T, 0.1)
     assert rel.observables["p_kPa"] < fix10.observables["p_kPa"]
@@ -546,9 +554,6 @@ def test_fix_difference_at_small_dT_is_the_width_of_the_force_distribution(dense
     card, stages = dense_frictional
     _, res = stages[-1]
     o = res.observables
-    p_T = o["p_kPa"] * 1e3
-    M = theory.material_variable(card.material.G_GPa * 1e9, card.material.nu)
-    P = theory.packing_variable(o["e"], o["Z"])
     eng = Engine(res.state.copy(), res.history, mu=0.1)
     eng.evaluate()
     c = eng.contacts()
@@ -560,12 +565,7 @@ def test_fix_difference_at_small_dT_is_the_width_of_the_force_distribution(dense
     width = (closed.sum() * two_r) ** (2 / 3) * np.sum(lever * f) ** (1 / 3)
     width = width / np.sum(lever * f ** (1 / 3)) - 1.0
     assert width > 0.01  # a random packing's forces are far from uniform
-    residual = []
-    for dT in (0.01, 0.001):
-        fix = heat(res.state, res.history, dT, "fix", card, p_T, 0.1)
-        dp = fix.observables["dp_kPa"] * 1e3
-        dp_ana = theory.delta_p(p_T, dT, M, P, card.material.alpha_per_K)
-        residual.append(abs((dp_ana - dp) / dp - width))
+    residual = [abs(_fix_difference(card, res, dT)[0] - width) for dT in (0.01, 0.001)]
     assert residual[1] < 5e-5  # 0.005 percentage point
     assert residual[1] < 0.5 * residual[0]  # and it vanishes with dT
     plain = np.mean(f) ** (1 / 3) / np.mean(f ** (1 / 3)) - 1.0

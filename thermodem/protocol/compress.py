@@ -27,6 +27,24 @@ if TYPE_CHECKING:
 
 
 QUASI_STATIC_I = 1e-3  # inertial numbers below this are the quasi-static regime (GDR MiDi)
+
+
+def inertial_number(rate: float, diameter: float, rho_s: float, p: float) -> float:
+    """I = |eps_dot| d sqrt(rho s / p) of a compression at ``rate`` [1/s] under ``p`` [Pa]."""
+    return abs(rate) * diameter * math.sqrt(rho_s / p)
+
+
+def approach_inertial_number(sample: SampleCard, card: ExperimentCard) -> float:
+    """I of the approach at its rate cap, at the approach stress, with its density scaling."""
+    comp = card.compression
+    return inertial_number(
+        comp.approach_max_strain_rate_per_s * card.numerics.strain_rate_multiplier,
+        2.0 * sample.packing.radius_mm * 1e-3,
+        card.material.density_kg_m3 * approach_scaling(card),
+        comp.approach_kPa * 1e3,
+    )
+
+
 # the gas speed-up keeps impact overlaps below this fraction of R*: a binary collision's outcome
 # then differs from the hard-sphere limit by ~1e-3 of the impact speed (~0.3 overlap/R*, test_engine)
 SPEEDUP_OVERLAP = 3e-3
@@ -370,7 +388,7 @@ def compress_to(
             rate = cap * lam
         rate = max(-cap * lam, min(cap * lam, rate))
         if reached and p > 0.1 * p_target:  # a loaded packing (an undamped gas is not one)
-            i_max = max(i_max, abs(rate) * diameter * math.sqrt(rho_s / p))
+            i_max = max(i_max, inertial_number(rate, diameter, rho_s, p))
         eng.set_strain_rate(-rate)  # positive rate compresses
         eng.run(n_check)
         if lam > 1.0:
@@ -414,21 +432,18 @@ def implied_inertial_numbers(card: ExperimentCard, sample: SampleCard) -> list[t
     sqrt(rho s / p) at the phase's rate cap and reference stress (the approach stress for the
     approach's jamming and hold, the previous target for a p_T stage), with its density scaling."""
     comp = card.compression
-    num = card.numerics
     d = 2.0 * sample.packing.radius_mm * 1e-3
     rho = card.material.density_kg_m3
-    p_a = comp.approach_kPa * 1e3
-    a_rate = comp.approach_max_strain_rate_per_s * num.strain_rate_multiplier
-    i_hold = a_rate * d * math.sqrt(rho * approach_scaling(card) / p_a)
+    i_hold = approach_inertial_number(sample, card)
     out = []
     if comp.approach_damping_from == "reached":
         out.append(("approach: jamming", i_hold * approach_speedup_min(sample, card)))
     out.append(("approach: damped hold", i_hold))
-    rate = comp.max_strain_rate_per_s * num.strain_rate_multiplier
-    previous = p_a
+    rate = comp.max_strain_rate_per_s * card.numerics.strain_rate_multiplier
+    previous = comp.approach_kPa * 1e3
     for p in comp.p_T_Pa:
         s = stage_scaling(card, sample, p)
-        out.append((f"{p / 1e3:g} kPa", rate * d * math.sqrt(rho * s / previous)))
+        out.append((f"{p / 1e3:g} kPa", inertial_number(rate, d, rho * s, previous)))
         previous = p
     return out
 
@@ -500,15 +515,10 @@ def approach_speedup_min(sample: SampleCard, card: ExperimentCard) -> float:
     """The floor of the gas time rescaling lambda in the undamped approach
     (numerics.approach_max_inertial_number): lambda x the rate cap gives that inertial number
     I = lambda eps_dot d sqrt(rho s / p_a) at the approach stress; 1 when unset or above."""
-    num = card.numerics
-    if num.approach_max_inertial_number is None:
+    i_max = card.numerics.approach_max_inertial_number
+    if i_max is None:
         return 1.0
-    comp = card.compression
-    rate = comp.approach_max_strain_rate_per_s * num.strain_rate_multiplier
-    d = 2.0 * sample.packing.radius_mm * 1e-3
-    rho_s = card.material.density_kg_m3 * approach_scaling(card)
-    i_cap = rate * d * math.sqrt(rho_s / (comp.approach_kPa * 1e3))
-    return min(1.0, num.approach_max_inertial_number / i_cap)
+    return min(1.0, i_max / approach_inertial_number(sample, card))
 
 
 def compress_stage(
