@@ -300,9 +300,10 @@ def test_local_damping_opposes_the_velocity_of_each_component():
     omega = v[::-1].copy()
     T = F[::-1].copy()
     ones = np.ones(2)
+    acc = np.hstack([F, T])  # the engine's accumulator rows: force | torque
     v1, om1 = v.copy(), omega.copy()
     for p in range(2):
-        _kick(p, v1, om1, F, T, 0.5, ones, ones, ones, ones, LOCAL, 0.1, 1.0, True)
+        _kick(p, v1, om1, acc, 0.5, ones, ones, ones, ones, LOCAL, 0.1, 1.0, True)
     sign = np.sign(v)
     np.testing.assert_array_equal(v1, v + 0.5 * (F - 0.1 * np.abs(F) * sign))
     np.testing.assert_array_equal(om1, omega + 0.5 * (T - 0.1 * np.abs(T) * np.sign(omega)))

@@ -13,7 +13,14 @@ list, never on the thread count). A block owns its rows' particles and adds thei
 a force on a particle owned by a later block goes to that block's private slot, and the slots are
 added after the pass in block order (`integrate.particle_pass`). Every particle's sum thus has one
 fixed order, so 1 and N threads give the same bits. With particles in spatial (Morton) order
-(`packing.spatial_order`) most pairs stay inside a block.
+(`packing.spatial_order`) most pairs stay inside a block. Particles and slots are rows of one
+accumulator ``acc`` (N + N_slot rows of force and torque): each pair's j adds to its row
+``jt[k]`` (j itself, or N + its slot) with no branch on which (a coin toss per pair: the branch
+cost 11 % of the pass on the standard state).
+
+Indices (pair ends, targets, pair bounds) reach the kernels as unsigned views of the int64
+arrays: a signed index makes Numba test it for a negative (wrap-around) value at every access
+(unsigned: pair pass 474 -> 380 us on the standard state, 1 thread, same bits).
 
 Floating point: ``fastmath`` is limited to contraction (FMA), reciprocal and signed-zero
 freedoms: results are bitwise reproducible on one machine and any thread count; CPUs with and
@@ -28,48 +35,72 @@ from numba import njit, prange
 from thermodem.dem.cell import minimum_image
 
 FASTMATH = {"contract", "arcp", "nsz"}
+U1, U2, U3, U4, U5, U6 = (np.uint64(q) for q in range(1, 7))  # unsigned offsets (see above)
 TINY_TURN = 1e-12  # (n . F_t)^2 / |F_t|^2 below which the rotated force keeps its projection
 
 
 @njit(cache=True, inline="always")
-def _add3(a, row, col, u0, u1, u2):
-    a[row, col] += u0
-    a[row, col + 1] += u1
-    a[row, col + 2] += u2
+def _add6(a, row, f0, f1, f2, t0, t1, t2):
+    a[row] += f0
+    a[row + U1] += f1
+    a[row + U2] += f2
+    a[row + U3] += t0
+    a[row + U4] += t1
+    a[row + U5] += t2
 
 
 @njit(cache=True, parallel=True)
 def pair_forces(
-    bp, bk, bs, x, v, omega, r, box, edot, pi, pj, jslot, ft, F, T, buf, pf, pkn,
+    bp, bk, bs, x, v, omega, r, box, edot, pi, pj, jt, ft, acc, pf, pkn,
     E_star, G_star, mu, dt, damp_n, damp_t, mass, store,
 ):  # fmt: skip
-    """Forces of every listed pair, block by block: block b owns particles bp[b]..bp[b+1]-1, pairs
-    bk[b]..bk[b+1]-1 and slots bs[b]..bs[b+1]-1 of ``buf`` (N_slot x 6: force, torque). ``mu < 0``
+    """Forces of every listed pair, block by block: block b owns particles bp[b]..bp[b+1]-1
+    (rows of ``acc``, N + N_slot x 6: force, torque), pairs bk[b]..bk[b+1]-1 and slot rows
+    N + bs[b]..N + bs[b+1]-1. ``pi``, ``pj``, ``jt`` (j's row) and ``bk`` are unsigned. ``mu < 0``
     selects the frictionless kernel (no tangential history, no torques). ``damp_n``/``damp_t``
     are contact dashpot ratios of critical damping. With ``store`` the force on i of each pair
     goes to ``pf[k]`` and its normal tangent stiffness to ``pkn[k]`` (0 when open), for the
-    measurements; the time-stepping loop stores only on its last step."""
+    measurements; the time-stepping loop stores only on its last step. ``store`` is passed as a
+    literal (`pair_forces_stored`, `integrate.run_steps`), so each case is compiled without the
+    other's branches (~3 % faster pass without store)."""
+    n = x.shape[0]
     for b in prange(bp.shape[0] - 1):
         for p in range(bp[b], bp[b + 1]):
-            for a in range(3):
-                F[p, a] = 0.0
-                T[p, a] = 0.0
-        for s in range(bs[b], bs[b + 1]):
             for a in range(6):
-                buf[s, a] = 0.0
+                acc[p, a] = 0.0
+        for s in range(n + bs[b], n + bs[b + 1]):
+            for a in range(6):
+                acc[s, a] = 0.0
         pair_block(
-            bk[b], bk[b + 1], x, v, omega, r, box, edot, pi, pj, jslot, ft, F, T, buf, pf, pkn,
-            E_star, G_star, mu, dt, damp_n, damp_t, mass, store,
+            bk[b], bk[b + 1], x.reshape(-1), v.reshape(-1), omega.reshape(-1), r, box, edot, pi,
+            pj, jt, ft.reshape(-1), acc.reshape(-1), pf.reshape(-1), pkn, E_star, G_star, mu, dt,
+            damp_n, damp_t, mass, store,
         )  # fmt: skip
+
+
+@njit(cache=True)
+def pair_forces_stored(
+    bp, bk, bs, x, v, omega, r, box, edot, pi, pj, jt, ft, acc, pf, pkn,
+    E_star, G_star, mu, dt, damp_n, damp_t, mass,
+):  # fmt: skip
+    """`pair_forces` with ``store`` (for calls from Python): the literal flag selects the same
+    compiled kernel as the stepping loop's last step (``store`` is a compile-time constant)."""
+    pair_forces(
+        bp, bk, bs, x, v, omega, r, box, edot, pi, pj, jt, ft, acc, pf, pkn,
+        E_star, G_star, mu, dt, damp_n, damp_t, mass, True,
+    )  # fmt: skip
 
 
 @njit(cache=True, fastmath=FASTMATH)
 def pair_block(
-    lo, hi, x, v, omega, r, box, edot, pi, pj, jslot, ft, F, T, buf, pf, pkn,
+    lo, hi, x, v, omega, r, box, edot, pi, pj, jt, ft, acc, pf, pkn,
     E_star, G_star, mu, dt, damp_n, damp_t, mass, store,
 ):  # fmt: skip
     """Pairs lo..hi-1 of one block, serially (a plain loop: LLVM optimises it far better than a
-    prange body); i is always owned by the block, j when ``jslot[k] < 0``."""
+    prange body); i is always owned by the block, j's row ``jt[k]`` is its own or a slot. The
+    per-particle and per-pair arrays come flat (``x[3 * i + a]``, ``acc[6 * row + a]``): a 2-D
+    index multiplies by a run-time stride and keeps it in a register (flat: 2-4 % faster, same
+    bits)."""
     frictional = mu >= 0.0
     # loop invariants as scalars: the loop writes arrays, so LLVM cannot hoist array reads
     L0 = box[0]
@@ -84,23 +115,26 @@ def pair_block(
     for k in range(lo, hi):
         i = pi[k]
         j = pj[k]
-        d0 = minimum_image(x[j, 0] - x[i, 0], L0)
-        d1 = minimum_image(x[j, 1] - x[i, 1], L1)
-        d2 = minimum_image(x[j, 2] - x[i, 2], L2)
+        i3 = U3 * i
+        j3 = U3 * j
+        k3 = U3 * k
+        d0 = minimum_image(x[j3] - x[i3], L0)
+        d1 = minimum_image(x[j3 + U1] - x[i3 + U1], L1)
+        d2 = minimum_image(x[j3 + U2] - x[i3 + U2], L2)
         dist2 = d0 * d0 + d1 * d1 + d2 * d2
         ri = r[i]
         rj = r[j]
         rs = ri + rj
         if dist2 >= rs * rs:
             if store:
-                pf[k, 0] = 0.0
-                pf[k, 1] = 0.0
-                pf[k, 2] = 0.0
+                pf[k3] = 0.0
+                pf[k3 + U1] = 0.0
+                pf[k3 + U2] = 0.0
                 pkn[k] = 0.0
             if frictional:
-                ft[k, 0] = 0.0
-                ft[k, 1] = 0.0
-                ft[k, 2] = 0.0
+                ft[k3] = 0.0
+                ft[k3 + U1] = 0.0
+                ft[k3 + U2] = 0.0
             continue
         dist = np.sqrt(dist2)
         inv = 1.0 / (dist * rs)  # one division for both 1/dist and 1/(Ri+Rj)
@@ -113,13 +147,13 @@ def pair_block(
         fn = fn_c * a * delta  # eq. (5)
         kn = kn_c * a
         # velocity of j relative to i: fluctuations + affine flow across the branch
-        vr0 = v[j, 0] - v[i, 0] + e0 * d0
-        vr1 = v[j, 1] - v[i, 1] + e1 * d1
-        vr2 = v[j, 2] - v[i, 2] + e2 * d2
+        vr0 = v[j3] - v[i3] + e0 * d0
+        vr1 = v[j3 + U1] - v[i3 + U1] + e1 * d1
+        vr2 = v[j3 + U2] - v[i3 + U2] + e2 * d2
         if frictional:
-            w0 = ri * omega[i, 0] + rj * omega[j, 0]
-            w1 = ri * omega[i, 1] + rj * omega[j, 1]
-            w2 = ri * omega[i, 2] + rj * omega[j, 2]
+            w0 = ri * omega[i3] + rj * omega[j3]
+            w1 = ri * omega[i3 + U1] + rj * omega[j3 + U1]
+            w2 = ri * omega[i3 + U2] + rj * omega[j3 + U2]
             vr0 -= w1 * n2 - w2 * n1
             vr1 -= w2 * n0 - w0 * n2
             vr2 -= w0 * n1 - w1 * n0
@@ -139,9 +173,9 @@ def pair_block(
             vt1 = vr1 - vn * n1
             vt2 = vr2 - vn * n2
             # rotate the stored force into the current tangent plane, keeping its magnitude
-            s0 = ft[k, 0]
-            s1 = ft[k, 1]
-            s2 = ft[k, 2]
+            s0 = ft[k3]
+            s1 = ft[k3 + U1]
+            s2 = ft[k3 + U2]
             old = s0 * s0 + s1 * s1 + s2 * s2
             if old > 0.0:
                 sn = s0 * n0 + s1 * n1 + s2 * n2
@@ -167,9 +201,9 @@ def pair_block(
                 s0 *= sc
                 s1 *= sc
                 s2 *= sc
-            ft[k, 0] = s0
-            ft[k, 1] = s1
-            ft[k, 2] = s2
+            ft[k3] = s0
+            ft[k3 + U1] = s1
+            ft[k3 + U2] = s2
             if damp_t > 0.0:
                 mstar = mass[i] * mass[j] / (mass[i] + mass[j])
                 ct = 2.0 * damp_t * np.sqrt(mstar * kt)
@@ -182,19 +216,10 @@ def pair_block(
             t0 = n1 * s2 - n2 * s1  # n x F_t: torque per unit lever arm, the same on i and j
             t1 = n2 * s0 - n0 * s2
             t2 = n0 * s1 - n1 * s0
-            _add3(T, i, 0, ri * t0, ri * t1, ri * t2)
-        _add3(F, i, 0, f0, f1, f2)
-        sl = jslot[k]
-        if sl < 0:  # j is this block's: in place
-            _add3(F, j, 0, -f0, -f1, -f2)
-            if frictional:
-                _add3(T, j, 0, rj * t0, rj * t1, rj * t2)
-        else:  # j belongs to a later block: its slot
-            _add3(buf, sl, 0, -f0, -f1, -f2)
-            if frictional:
-                _add3(buf, sl, 3, rj * t0, rj * t1, rj * t2)
+        _add6(acc, U6 * i, f0, f1, f2, ri * t0, ri * t1, ri * t2)
+        _add6(acc, U6 * jt[k], -f0, -f1, -f2, rj * t0, rj * t1, rj * t2)
         if store:
-            pf[k, 0] = f0
-            pf[k, 1] = f1
-            pf[k, 2] = f2
+            pf[k3] = f0
+            pf[k3 + U1] = f1
+            pf[k3 + U2] = f2
             pkn[k] = kn

@@ -16,7 +16,7 @@ import numpy as np
 
 from thermodem.dem import neighbors as nb
 from thermodem.dem.cell import chunks, minimum_image_array
-from thermodem.dem.contact import pair_forces
+from thermodem.dem.contact import pair_forces_stored
 from thermodem.dem.integrate import DAMPING_MODELS, particle_pass, run_steps
 from thermodem.dem.measure import contact_sums, coordination
 from thermodem.dem.state import ContactHistory, State
@@ -92,8 +92,7 @@ class Engine:
         self.edot = np.zeros(3)
         self._set_mass()
         n = state.n
-        self.F = np.zeros((n, 3))
-        self.T = np.zeros((n, 3))
+        self.acc = np.zeros((n, 6))  # force | torque per particle, then the slots (_layout)
         self._dmax = np.zeros(chunks(n))  # per-chunk displacement of the particle pass
         self.rebuilds = 0
         self.omega0 = 0.0  # natural frequency of the mean contact, for viscous damping
@@ -139,10 +138,10 @@ class Engine:
             ft = np.zeros((k, 3))
         # the pair arrays are kept in the force pass's order: CSR rows cut into blocks, each
         # block's contacts first (see neighbors.closed_first); self.perm maps it to CSR order
-        jslot = self._layout(pj)
+        jt = self._layout(pj)
         self.perm = nb.closed_first(self.bk, s.x, s.radius, s.box, pi, pj)
         self.pi, self.pj, self.ft = pi[self.perm], pj[self.perm], ft[self.perm]
-        self.jslot = jslot[self.perm]
+        self.jt = jt[self.perm]
         self.pf = np.zeros((k, 3))
         self.pkn = np.zeros(k)
         self.x_ref = s.x.copy()
@@ -159,13 +158,41 @@ class Engine:
 
     def _layout(self, pj_csr: np.ndarray) -> np.ndarray:
         """The pair blocks and cross-block slots (see contact.py) of the list whose j column in
-        CSR order is ``pj_csr``; returns each pair's slot ``jslot``, in CSR order."""
+        CSR order is ``pj_csr``; the accumulator's rows (particles, then slots; the particles'
+        forces and torques are kept); returns each pair's j row ``jt``, in CSR order."""
+        n = self.state.n
         self.nblock = nb.block_count(pj_csr.shape[0])
-        self.bp, self.bk, self.bs, jslot, self.rptr, self.rslot = nb.block_layout(
-            self.state.n, self.ptr, pj_csr, self.nblock
+        self.bp, self.bk, self.bs, jslot, self.rptr, rslot = nb.block_layout(
+            n, self.ptr, pj_csr, self.nblock
         )
-        self.buf = np.zeros((max(int(self.bs[-1]), 1), 6))
-        return jslot
+        self.rrow = n + rslot
+        acc = np.zeros((n + int(self.bs[-1]), 6))
+        acc[:n] = self.acc[:n]
+        self.acc = acc
+        return np.where(jslot < 0, pj_csr, n + jslot)
+
+    @property
+    def F(self) -> np.ndarray:
+        """Net contact force on each particle [N] (a view of the accumulator)."""
+        return self.acc[: self.state.n, :3]
+
+    @F.setter
+    def F(self, value) -> None:
+        self.acc[: self.state.n, :3] = value
+
+    @property
+    def T(self) -> np.ndarray:
+        """Net contact torque on each particle [N m] (a view of the accumulator)."""
+        return self.acc[: self.state.n, 3:]
+
+    @T.setter
+    def T(self, value) -> None:
+        self.acc[: self.state.n, 3:] = value
+
+    def _unsigned(self):
+        """The index arrays the kernels read, as unsigned views (see contact.py)."""
+        u = np.uint64
+        return self.pi.view(u), self.pj.view(u), self.jt.view(u), self.bk.view(u)
 
     def _skin_budget(self) -> float:
         growth = float(np.max(self.state.radius - self.r_ref))
@@ -234,14 +261,15 @@ class Engine:
         stored; with ``kick`` the second half kick of a step of length ``dt`` follows."""
         s = self.state
         d = self.damping
-        pair_forces(
-            self.bp, self.bk, self.bs, s.x, s.v, s.omega, s.radius, s.box, self.edot, self.pi,
-            self.pj, self.jslot, self.ft, self.F, self.T, self.buf, self.pf, self.pkn,
-            self.E_star, self.G_star, self._mu_kernel, dt, damp_n, damp_t, self.mass, True,
+        pi, pj, jt, bk = self._unsigned()
+        pair_forces_stored(
+            self.bp, bk, self.bs, s.x, s.v, s.omega, s.radius, s.box, self.edot, pi, pj, jt,
+            self.ft, self.acc, self.pf, self.pkn, self.E_star, self.G_star, self._mu_kernel, dt,
+            damp_n, damp_t, self.mass,
         )  # fmt: skip
         particle_pass(
-            s.x, s.v, s.omega, self.F, self.T, s.box, self.edot, self.x_ref, self.box_ref,
-            self.rptr, self.rslot, self.buf, self.inv_m, self.inv_I, self.mass, self.inertia, dt,
+            s.x, s.v, s.omega, self.acc, s.box, self.edot, self.x_ref, self.box_ref,
+            self.rptr.view(np.uint64), self.rrow.view(np.uint64), self.inv_m, self.inv_I, self.mass, self.inertia, dt,
             DAMPING_MODELS[d.model], d.coefficient, self.omega0, self.frictional, True, kick,
             False, self._dmax,
         )  # fmt: skip
@@ -260,10 +288,11 @@ class Engine:
         model = DAMPING_MODELS[d.model]
         left = int(nsteps)
         while left > 0:
+            pi, pj, jt, bk = self._unsigned()
             done, rebuild = run_steps(
-                left, s.x, s.v, s.omega, self.F, self.T, s.radius, s.box, self.edot,
-                self.x_ref, self.box_ref, self.pi, self.pj, self.bp, self.bk, self.bs,
-                self.jslot, self.rptr, self.rslot, self.buf, self.ft, self.pf, self.pkn,
+                left, s.x, s.v, s.omega, self.acc, s.radius, s.box, self.edot,
+                self.x_ref, self.box_ref, pi, pj, self.bp, bk, self.bs,
+                jt, self.rptr.view(np.uint64), self.rrow.view(np.uint64), self.ft, self.pf, self.pkn,
                 self.inv_m, self.inv_I, self.mass, self.inertia, self.E_star, self.G_star,
                 self._mu_kernel, self.dt, model, d.coefficient, self.omega0, d.contact_normal,
                 d.contact_tangential, self._skin_budget(), self.cutoff,
@@ -383,7 +412,7 @@ class Engine:
         for k in cls._SCALARS:
             v = data[f"engine_{k}"].item()
             setattr(eng, k, int(v) if k in ("steps", "rebuilds") else float(v))
-        eng.jslot = eng._layout(eng._csr(eng.pj))[eng.perm]
+        eng.jt = eng._layout(eng._csr(eng.pj))[eng.perm]
         return eng
 
     def history(self) -> ContactHistory:

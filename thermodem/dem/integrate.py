@@ -41,24 +41,24 @@ def _damped(f, v, model, c, scale):
 
 
 @njit(cache=True, inline="always")
-def _kick(p, v, omega, F, T, h, inv_m, inv_I, mass, inertia, model, c, w0, rotate):
+def _kick(p, v, omega, acc, h, inv_m, inv_I, mass, inertia, model, c, w0, rotate):
     sm = mass[p] * w0
     for a in range(3):
-        v[p, a] += h * _damped(F[p, a], v[p, a], model, c, sm) * inv_m[p]
+        v[p, a] += h * _damped(acc[p, a], v[p, a], model, c, sm) * inv_m[p]
     if rotate:
         si = inertia[p] * w0
         for a in range(3):
-            omega[p, a] += h * _damped(T[p, a], omega[p, a], model, c, si) * inv_I[p]
+            omega[p, a] += h * _damped(acc[p, 3 + a], omega[p, a], model, c, si) * inv_I[p]
 
 
 @njit(cache=True, parallel=True)
 def particle_pass(
-    x, v, omega, F, T, box, edot, x_ref, box_ref, rptr, rslot, buf, inv_m, inv_I, mass, inertia,
+    x, v, omega, acc, box, edot, x_ref, box_ref, rptr, rrow, inv_m, inv_I, mass, inertia,
     dt, model, c, w0, rotate, close, kick, drift, dmax,
 ):  # fmt: skip
     """One pass over the particles doing, in this order, what the step needs of each:
-    ``close``: add the forces later blocks left in its slots, in block order (the same sum on
-    any number of threads), then with ``kick`` the second half kick of the step just computed;
+    ``close``: add the forces later blocks left in its slots (rows ``rrow[rptr[p]:rptr[p+1]]``
+    of ``acc``), in block order (the same sum on any number of threads), then with ``kick`` the second half kick of the step just computed;
     ``drift``: the first half kick of the next step, the drift (affine + fluctuation) and its
     squared non-affine displacement since the list was built, reduced per fixed chunk into
     ``dmax``. Fusing the end of one step with the start of the next reads every particle once
@@ -78,19 +78,19 @@ def particle_pass(
     s2 = b2 / box_ref[2]
     for ch in prange(nchunk):
         m = 0.0
-        for p in range(ch * n // nchunk, (ch + 1) * n // nchunk):
+        for p in range(np.uint64(ch * n // nchunk), np.uint64((ch + 1) * n // nchunk)):
             if close:
                 for e in range(rptr[p], rptr[p + 1]):
-                    s = rslot[e]
+                    s = rrow[e]
                     for a in range(3):
-                        F[p, a] += buf[s, a]
+                        acc[p, a] += acc[s, a]
                     if rotate:
                         for a in range(3):
-                            T[p, a] += buf[s, 3 + a]
+                            acc[p, 3 + a] += acc[s, 3 + a]
                 if kick:
-                    _kick(p, v, omega, F, T, h, inv_m, inv_I, mass, inertia, model, c, w0, rotate)
+                    _kick(p, v, omega, acc, h, inv_m, inv_I, mass, inertia, model, c, w0, rotate)
             if drift:
-                _kick(p, v, omega, F, T, h, inv_m, inv_I, mass, inertia, model, c, w0, rotate)
+                _kick(p, v, omega, acc, h, inv_m, inv_I, mass, inertia, model, c, w0, rotate)
                 x[p, 0] = shift_into(x[p, 0] * f0 + v[p, 0] * dt, b0)
                 x[p, 1] = shift_into(x[p, 1] * f1 + v[p, 1] * dt, b1)
                 x[p, 2] = shift_into(x[p, 2] * f2 + v[p, 2] * dt, b2)
@@ -103,8 +103,8 @@ def particle_pass(
 
 @njit(cache=True)
 def run_steps(
-    nsteps, x, v, omega, F, T, r, box, edot, x_ref, box_ref,
-    pi, pj, bp, bk, bs, jslot, rptr, rslot, buf, ft, pf, pkn,
+    nsteps, x, v, omega, acc, r, box, edot, x_ref, box_ref,
+    pi, pj, bp, bk, bs, jt, rptr, rrow, ft, pf, pkn,
     inv_m, inv_I, mass, inertia, E_star, G_star, mu, dt, model, c, w0, damp_n, damp_t,
     skin_budget, cutoff,
 ):  # fmt: skip
@@ -119,7 +119,7 @@ def run_steps(
     no = not yes
     dmax = np.zeros(chunks(x.shape[0]))
     particle_pass(
-        x, v, omega, F, T, box, edot, x_ref, box_ref, rptr, rslot, buf, inv_m, inv_I, mass,
+        x, v, omega, acc, box, edot, x_ref, box_ref, rptr, rrow, inv_m, inv_I, mass,
         inertia, dt, model, c, w0, rotate, no, no, yes, dmax,
     )  # fmt: skip
     for s in range(nsteps):
@@ -132,12 +132,18 @@ def run_steps(
         if 2.0 * md + strain * cutoff >= skin_budget:
             return s + 1, True
         last = s == nsteps - 1
-        pair_forces(
-            bp, bk, bs, x, v, omega, r, box, edot, pi, pj, jslot, ft, F, T, buf, pf, pkn,
-            E_star, G_star, mu, dt, damp_n, damp_t, mass, last,
-        )  # fmt: skip
+        if last:  # literal flags: two compiled kernels, neither with the other's branches
+            pair_forces(
+                bp, bk, bs, x, v, omega, r, box, edot, pi, pj, jt, ft, acc, pf, pkn,
+                E_star, G_star, mu, dt, damp_n, damp_t, mass, True,
+            )  # fmt: skip
+        else:
+            pair_forces(
+                bp, bk, bs, x, v, omega, r, box, edot, pi, pj, jt, ft, acc, pf, pkn,
+                E_star, G_star, mu, dt, damp_n, damp_t, mass, False,
+            )  # fmt: skip
         particle_pass(
-            x, v, omega, F, T, box, edot, x_ref, box_ref, rptr, rslot, buf, inv_m, inv_I, mass,
+            x, v, omega, acc, box, edot, x_ref, box_ref, rptr, rrow, inv_m, inv_I, mass,
             inertia, dt, model, c, w0, rotate, yes, yes, not last, dmax,
         )  # fmt: skip
     return nsteps, False
