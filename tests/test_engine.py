@@ -70,6 +70,54 @@ def test_head_on_duration_and_restitution():
     assert v_sep == pytest.approx(v0, rel=1e-6)  # rebounded: e = 1
 
 
+def _hertz_dashpot_restitution(zeta: float, h: float = 1e-4) -> float:
+    """Restitution of y'' = -y^(3/2) - 2 zeta sqrt(3/2) y^(1/4) y', y(0) = 0, y'(0) = 1: a Hertz
+    contact with the engine's dashpot 2 zeta sqrt(m* k_n), k_n = dF/d(delta) = (3/2) K delta^(1/2),
+    in units delta = A y, A^(5/2) = m* v0^2 / K, t = (A / v0) tau (RK4, step h)."""
+    c = 2.0 * zeta * math.sqrt(1.5)
+
+    def acc(y, u):
+        yp = max(y, 0.0)
+        return -(yp**1.5) - c * yp**0.25 * u
+
+    y, u = 0.0, 1.0
+    while True:
+        k1y, k1u = u, acc(y, u)
+        k2y, k2u = u + 0.5 * h * k1u, acc(y + 0.5 * h * k1y, u + 0.5 * h * k1u)
+        k3y, k3u = u + 0.5 * h * k2u, acc(y + 0.5 * h * k2y, u + 0.5 * h * k2u)
+        k4y, k4u = u + h * k3u, acc(y + h * k3y, u + h * k3u)
+        y1 = y + h / 6 * (k1y + 2 * k2y + 2 * k3y + k4y)
+        u1 = u + h / 6 * (k1u + 2 * k2u + 2 * k3u + k4u)
+        if y1 <= 0.0 < y:  # separation: interpolate the exit velocity
+            return -(u + (u1 - u) * y / (y - y1))
+        y, u = y1, u1
+
+
+@pytest.mark.parametrize("zeta", [0.1, 0.3])
+def test_normal_dashpot_restitution_is_hertz_tsuji_and_speed_independent(zeta):
+    """Normal dashpot 2 zeta sqrt(m* k_n(delta)): the restitution of a head-on impact equals the
+    dimensionless Hertz-dashpot equation's (independent of the impact speed) to 2e-4 (measured 6e-6 and 3e-5)."""
+    e_ref = _hertz_dashpot_restitution(zeta)
+    assert 0.0 < e_ref < 1.0
+    for v0 in (0.01, 0.2):
+        st = two_spheres(1e-12, v=v0)
+        eng = Engine(st, mu=0.0, damping=Damping("none", 0.0, contact_normal=zeta))
+        m_star = st.mass[0] / 2
+        K = 4 / 3 * MAT.M * math.sqrt(R / 2)
+        A = (m_star * v0**2 / K) ** 0.4
+        eng.dt = (A / v0) * 3.0 / 4000  # the dimensionless contact lasts ~3
+        touched = False
+        for _ in range(40000):
+            eng.run(1)
+            d = abs(st.x[1, 0] - st.x[0, 0])
+            touched = touched or d < 2 * R
+            if touched and d > 2 * R:
+                break
+        assert touched and d > 2 * R
+        e = (st.v[1, 0] - st.v[0, 0]) / v0
+        assert e == pytest.approx(e_ref, abs=2e-4), (v0, e, e_ref)
+
+
 def test_sliding_contact_coulomb_cap_and_stick():
     """Fixed overlap, imposed tangential velocity: F_t = k_t v_t t until it reaches mu F_n."""
     delta = 1e-3 * R

@@ -91,6 +91,39 @@ def pair_forces_stored(
     )  # fmt: skip
 
 
+@njit(cache=True, inline="always")
+def _geometry(k, x, r, pi, pj, L0, L1, L2):
+    """Pair k's ends, branch vector (minimum image), radii, whether it is in contact and, if so,
+    its unit normal, contact radius sqrt(R* delta) and overlap delta."""
+    i = pi[k]
+    j = pj[k]
+    i3 = U3 * i
+    j3 = U3 * j
+    d0 = minimum_image(x[j3] - x[i3], L0)
+    d1 = minimum_image(x[j3 + U1] - x[i3 + U1], L1)
+    d2 = minimum_image(x[j3 + U2] - x[i3 + U2], L2)
+    dist2 = d0 * d0 + d1 * d1 + d2 * d2
+    ri = r[i]
+    rj = r[j]
+    rs = ri + rj
+    closed = dist2 < rs * rs
+    n0 = 0.0
+    n1 = 0.0
+    n2 = 0.0
+    a = 0.0
+    delta = 0.0
+    if closed:
+        dist = np.sqrt(dist2)
+        inv = 1.0 / (dist * rs)  # one division for both 1/dist and 1/(Ri+Rj)
+        idist = rs * inv
+        n0 = d0 * idist
+        n1 = d1 * idist
+        n2 = d2 * idist
+        delta = rs - dist
+        a = np.sqrt(ri * rj * (dist * inv) * delta)  # contact radius sqrt(R* delta)
+    return i, j, closed, d0, d1, d2, ri, rj, n0, n1, n2, a, delta
+
+
 @njit(cache=True, fastmath=FASTMATH)
 def pair_block(
     lo, hi, x, v, omega, r, box, edot, pi, pj, jt, ft, acc, pf, pkn,
@@ -100,7 +133,12 @@ def pair_block(
     prange body); i is always owned by the block, j's row ``jt[k]`` is its own or a slot. The
     per-particle and per-pair arrays come flat (``x[3 * i + a]``, ``acc[6 * row + a]``): a 2-D
     index multiplies by a run-time stride and keeps it in a register (flat: 2-4 % faster, same
-    bits)."""
+    bits).
+
+    Software-pipelined: the loop computes the next pair's geometry (two square roots and a
+    division in a chain) before this pair's tangential work, so the out-of-order core overlaps
+    the two; alone, a contact's chain of dependent operations is longer than the core's window
+    holds (pass 341 against 379 us on the standard state, 1 thread, the same bits)."""
     frictional = mu >= 0.0
     # loop invariants as scalars: the loop writes arrays, so LLVM cannot hoist array reads
     L0 = box[0]
@@ -112,20 +150,15 @@ def pair_block(
     fn_c = (4.0 / 3.0) * E_star
     kn_c = 2.0 * E_star
     kt_c = 8.0 * G_star
+    if lo >= hi:
+        return
+    g = _geometry(lo, x, r, pi, pj, L0, L1, L2)
     for k in range(lo, hi):
-        i = pi[k]
-        j = pj[k]
-        i3 = U3 * i
-        j3 = U3 * j
+        i, j, closed, d0, d1, d2, ri, rj, n0, n1, n2, a, delta = g
+        if k + U1 < hi:  # the next pair's geometry, issued before this pair's forces
+            g = _geometry(k + U1, x, r, pi, pj, L0, L1, L2)
         k3 = U3 * k
-        d0 = minimum_image(x[j3] - x[i3], L0)
-        d1 = minimum_image(x[j3 + U1] - x[i3 + U1], L1)
-        d2 = minimum_image(x[j3 + U2] - x[i3 + U2], L2)
-        dist2 = d0 * d0 + d1 * d1 + d2 * d2
-        ri = r[i]
-        rj = r[j]
-        rs = ri + rj
-        if dist2 >= rs * rs:
+        if not closed:
             if store:
                 pf[k3] = 0.0
                 pf[k3 + U1] = 0.0
@@ -136,14 +169,8 @@ def pair_block(
                 ft[k3 + U1] = 0.0
                 ft[k3 + U2] = 0.0
             continue
-        dist = np.sqrt(dist2)
-        inv = 1.0 / (dist * rs)  # one division for both 1/dist and 1/(Ri+Rj)
-        idist = rs * inv
-        n0 = d0 * idist
-        n1 = d1 * idist
-        n2 = d2 * idist
-        delta = rs - dist
-        a = np.sqrt(ri * rj * (dist * inv) * delta)  # contact radius sqrt(R* delta)
+        i3 = U3 * i
+        j3 = U3 * j
         fn = fn_c * a * delta  # eq. (5)
         kn = kn_c * a
         # velocity of j relative to i: fluctuations + affine flow across the branch
