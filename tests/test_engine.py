@@ -141,6 +141,27 @@ def test_sliding_contact_coulomb_cap_and_stick():
     assert stick > mu * fn  # the test reached the slip regime
 
 
+def test_tangential_dashpot_adds_its_viscous_force_to_the_stored_spring():
+    """Fixed overlap, steady sliding velocity, no slip: the force on i along the slide is the
+    stored spring k_t v_t t plus the dashpot 2 zeta_t sqrt(m* k_t) v_t, and the dashpot force is
+    not stored (the history holds the spring alone)."""
+    delta = 1e-3 * R
+    st = two_spheres(-delta)
+    eng = Engine(st, mu=10.0, damping=Damping("none", 0.0))
+    st.v[:] = 0.0
+    vt = 1e-3
+    st.v[1, 1] = vt
+    dt, zeta = 1e-7, 0.2
+    kt = 8 * MAT.G_star * math.sqrt(R / 2 * delta)
+    ct = 2 * zeta * math.sqrt(st.mass[0] / 2 * kt)
+    for n in range(1, 51):
+        eng._forces(dt, 0.0, zeta, False)
+        k = int(np.flatnonzero(np.any(eng.pf != 0, axis=1))[0])
+        assert eng.ft[k, 1] == pytest.approx(kt * vt * dt * n, rel=1e-9)
+        assert eng.pf[k, 1] == pytest.approx(kt * vt * dt * n + ct * vt, rel=1e-9)
+        assert eng.pf[k, 0] == pytest.approx(-eq5(delta), rel=1e-12)  # normal: undamped
+
+
 def _oblique_collision(v0: float, steps_per_contact: int = 2000):
     """Two touching spheres, relative velocity v0 at 45 degrees to the line of centres,
     mu = 0.3 (the contact starts sliding, then sticks), time step t_c(v0)/steps_per_contact.
