@@ -139,11 +139,13 @@ def jit_times() -> dict:
     return out
 
 
+# newton on: each pair once on a rank, also across the periodic images; the same trajectory as
+# newton off to every printed digit, and ~5 % faster on 1 rank (measured here; no change on 2)
 LAMMPS_INPUT = """# thermodem bench: the same state, contact law and step in LAMMPS (pair_style granular)
 units           si
 atom_style      sphere
 boundary        p p p
-newton          off
+newton          on
 comm_modify     vel yes
 read_data       {data}
 pair_style      granular
@@ -275,6 +277,20 @@ def main(
     if "lammps_1" in out and "lammps_2" in out:
         out["speedup_lammps_ranks"] = ratio("lammps_2", "lammps_1")
         log(f"  LAMMPS 2-rank / 1-rank speed-up: {out['speedup_lammps_ranks']:.2f}x")
+    # the fastest round of each configuration: another tenant's load only ever adds time, so on a
+    # contended host the minima estimate each code's own speed better than the medians do
+    best = {key: min(r[key] for r in out["rounds"] if key in r) for key in out["rounds"][0]}
+    out["fastest"] = {"walls_s": best}
+    pairs = [(f"thermodem_{threads[-1]}", f"thermodem_{threads[0]}")] if len(threads) > 1 else []
+    pairs += [(f"thermodem_{threads[0]}", f"lammps_{r}") for r in (1, 2)]
+    pairs += [(f"thermodem_{threads[-1]}", "lammps_2")] if len(threads) > 1 else []
+    shown = []
+    for num, den in pairs:
+        if num in best and den in best and num != den:
+            out["fastest"][f"{num}_over_{den}"] = best[den] / best[num]
+            shown.append(f"{num} / {den} {best[den] / best[num]:.2f}x")
+    if shown:
+        log("  fastest rounds: " + ", ".join(shown))
     if jit:
         out["jit"] = jit_times()
         log(
