@@ -34,6 +34,14 @@ def inertial_number(rate: float, diameter: float, rho_s: float, p: float) -> flo
     return abs(rate) * diameter * math.sqrt(rho_s / p)
 
 
+def scaling_for_inertial_number(
+    i: float, rate: float, diameter: float, rho: float, p: float
+) -> float:
+    """The density scaling s at which `inertial_number` (rate, diameter, rho s, p) equals ``i``:
+    s = (I / (|eps_dot| d))^2 p / rho, its inverse."""
+    return (i / (abs(rate) * diameter)) ** 2 * p / rho
+
+
 def approach_inertial_number(sample: SampleCard, card: ExperimentCard) -> float:
     """I of the approach at its rate cap, at the approach stress, with its density scaling."""
     comp = card.compression
@@ -121,8 +129,8 @@ def stage_scaling(card: ExperimentCard, sample: SampleCard, p_T: float) -> float
     p0 = max(below) if below else p_T
     rate = comp.max_strain_rate_per_s * num.strain_rate_multiplier
     d = 2.0 * sample.packing.radius_mm * 1e-3
-    # I = rate d sqrt(rho s / p0)  =>  s = (I / (rate d))^2 p0 / rho
-    s_I = (num.stage_max_inertial_number / (rate * d)) ** 2 * p0 / card.material.density_kg_m3
+    rho = card.material.density_kg_m3
+    s_I = scaling_for_inertial_number(num.stage_max_inertial_number, rate, d, rho, p0)
     return max(1.0, min(s, s_I))
 
 
