@@ -166,6 +166,7 @@ class Engine:
             n, self.ptr, pj_csr, self.nblock
         )
         self.rrow = n + rslot
+        self.rpart = np.repeat(np.arange(n), np.diff(self.rptr))  # the particle of each entry
         acc = np.zeros((n + int(self.bs[-1]), 6))
         acc[:n] = self.acc[:n]
         self.acc = acc
@@ -193,6 +194,11 @@ class Engine:
         """The index arrays the kernels read, as unsigned views (see contact.py)."""
         u = np.uint64
         return self.pi.view(u), self.pj.view(u), self.jt.view(u), self.bk.view(u)
+
+    def _slots(self):
+        """The slot entries (CSR by particle: bounds, accumulator rows, particles), unsigned."""
+        u = np.uint64
+        return self.rptr.view(u), self.rrow.view(u), self.rpart.view(u)
 
     def _skin_budget(self) -> float:
         growth = float(np.max(self.state.radius - self.r_ref))
@@ -269,7 +275,7 @@ class Engine:
         )  # fmt: skip
         particle_pass(
             s.x, s.v, s.omega, self.acc, s.box, self.edot, self.x_ref, self.box_ref,
-            self.rptr.view(np.uint64), self.rrow.view(np.uint64), self.inv_m, self.inv_I, self.mass, self.inertia, dt,
+            *self._slots(), self.inv_m, self.inv_I, self.mass, self.inertia, dt,
             DAMPING_MODELS[d.model], d.coefficient, self.omega0, self.frictional, True, kick,
             False, self._dmax,
         )  # fmt: skip
@@ -292,7 +298,7 @@ class Engine:
             done, rebuild = run_steps(
                 left, s.x, s.v, s.omega, self.acc, s.radius, s.box, self.edot,
                 self.x_ref, self.box_ref, pi, pj, self.bp, bk, self.bs,
-                jt, self.rptr.view(np.uint64), self.rrow.view(np.uint64), self.ft, self.pf, self.pkn,
+                jt, *self._slots(), self.ft, self.pf, self.pkn,
                 self.inv_m, self.inv_I, self.mass, self.inertia, self.E_star, self.G_star,
                 self._mu_kernel, self.dt, model, d.coefficient, self.omega0, d.contact_normal,
                 d.contact_tangential, self._skin_budget(), self.cutoff,

@@ -53,12 +53,14 @@ def _kick(p, v, omega, acc, h, inv_m, inv_I, mass, inertia, model, c, w0, rotate
 
 @njit(cache=True, parallel=True)
 def particle_pass(
-    x, v, omega, acc, box, edot, x_ref, box_ref, rptr, rrow, inv_m, inv_I, mass, inertia,
+    x, v, omega, acc, box, edot, x_ref, box_ref, rptr, rrow, rpart, inv_m, inv_I, mass, inertia,
     dt, model, c, w0, rotate, close, kick, drift, dmax,
 ):  # fmt: skip
     """One pass over the particles doing, in this order, what the step needs of each:
     ``close``: add the forces later blocks left in its slots (rows ``rrow[rptr[p]:rptr[p+1]]``
-    of ``acc``), in block order (the same sum on any number of threads), then with ``kick`` the
+    of ``acc``, ``rpart[e]`` the particle of entry e: one flat loop over the chunk's entries, no
+    loop per particle whose trip count mispredicts; 3.5 us of 61), in block order (the same sum
+    on any number of threads), then with ``kick`` the
     second half kick of the step just computed; ``drift``: the first half kick of the next step,
     the drift (affine + fluctuation) and its squared non-affine displacement since the list was
     built, reduced per fixed chunk into ``dmax``. Fusing the end of one step with the start of
@@ -84,14 +86,14 @@ def particle_pass(
         lo = np.uint64(ch * n // nchunk)
         hi = np.uint64((ch + 1) * n // nchunk)
         if close:
-            for p in range(lo, hi):
-                for e in range(rptr[p], rptr[p + 1]):
-                    s = rrow[e]
+            for e in range(rptr[lo], rptr[hi]):
+                p = rpart[e]
+                s = rrow[e]
+                for a in range(3):
+                    acc[p, a] += acc[s, a]
+                if rotate:
                     for a in range(3):
-                        acc[p, a] += acc[s, a]
-                    if rotate:
-                        for a in range(3):
-                            acc[p, 3 + a] += acc[s, 3 + a]
+                        acc[p, 3 + a] += acc[s, 3 + a]
             if kick:
                 for p in range(lo, hi):
                     _kick(p, v, omega, acc, h, inv_m, inv_I, mass, inertia, model, c, w0, rotate)
@@ -112,7 +114,7 @@ def particle_pass(
 @njit(cache=True)
 def run_steps(
     nsteps, x, v, omega, acc, r, box, edot, x_ref, box_ref,
-    pi, pj, bp, bk, bs, jt, rptr, rrow, ft, pf, pkn,
+    pi, pj, bp, bk, bs, jt, rptr, rrow, rpart, ft, pf, pkn,
     inv_m, inv_I, mass, inertia, E_star, G_star, mu, dt, model, c, w0, damp_n, damp_t,
     skin_budget, cutoff,
 ):  # fmt: skip
@@ -127,7 +129,7 @@ def run_steps(
     no = not yes
     dmax = np.zeros(chunks(x.shape[0]))
     particle_pass(
-        x, v, omega, acc, box, edot, x_ref, box_ref, rptr, rrow, inv_m, inv_I, mass,
+        x, v, omega, acc, box, edot, x_ref, box_ref, rptr, rrow, rpart, inv_m, inv_I, mass,
         inertia, dt, model, c, w0, rotate, no, no, yes, dmax,
     )  # fmt: skip
     for s in range(nsteps):
@@ -151,7 +153,7 @@ def run_steps(
                 E_star, G_star, mu, dt, damp_n, damp_t, mass, False,
             )  # fmt: skip
         particle_pass(
-            x, v, omega, acc, box, edot, x_ref, box_ref, rptr, rrow, inv_m, inv_I, mass,
+            x, v, omega, acc, box, edot, x_ref, box_ref, rptr, rrow, rpart, inv_m, inv_I, mass,
             inertia, dt, model, c, w0, rotate, yes, yes, not last, dmax,
         )  # fmt: skip
     return nsteps, False
