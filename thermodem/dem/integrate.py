@@ -60,8 +60,8 @@ def particle_pass(
     ``close``: add the forces later blocks left in its slots (rows ``rrow[rptr[p]:rptr[p+1]]``
     of ``acc``, ``rpart[e]`` the particle of entry e: one flat loop over the chunk's entries, no
     loop per particle whose trip count mispredicts; 3.5 us of 61), in block order (the same sum
-    on any number of threads), then with ``kick`` the
-    second half kick of the step just computed; ``drift``: the first half kick of the next step,
+    on any number of threads), then with ``kick`` the second half kick of the step just
+    computed; ``drift``: the first half kick of the next step,
     the drift (affine + fluctuation) and its squared non-affine displacement since the list was
     built, reduced per fixed chunk into ``dmax``. Fusing the end of one step with the start of
     the next reads every particle once per step from memory instead of four times: each chunk
