@@ -162,15 +162,13 @@ class Engine:
         forces and torques are kept); returns each pair's j row ``jt``, in CSR order."""
         n = self.state.n
         self.nblock = nb.block_count(pj_csr.shape[0])
-        self.bp, self.bk, self.bs, jslot, self.rptr, rslot = nb.block_layout(
+        self.bp, self.bk, self.bs, jrow, self.rptr, self.rrow, self.rpart = nb.block_layout(
             n, self.ptr, pj_csr, self.nblock
         )
-        self.rrow = n + rslot
-        self.rpart = np.repeat(np.arange(n), np.diff(self.rptr))  # the particle of each entry
         acc = np.zeros((n + int(self.bs[-1]), 6))
         acc[:n] = self.acc[:n]
         self.acc = acc
-        return np.where(jslot < 0, pj_csr, n + jslot)
+        return jrow
 
     @property
     def F(self) -> np.ndarray:

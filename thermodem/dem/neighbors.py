@@ -143,9 +143,11 @@ def block_count(npairs: int) -> int:
 def block_layout(n: int, ptr: np.ndarray, pj: np.ndarray, nblock: int):
     """Cut the CSR half list into ``nblock`` blocks of whole rows with about equal pair counts.
 
-    Returns (bp[nb+1] particle bounds, bk[nb+1] pair bounds, bs[nb+1] slot bounds, jslot[K] the
-    slot of pair k's j when a later block owns it (else -1), rptr[N+1] and rslot: the slots each
-    particle collects after the pass, in block order)."""
+    Rows are those of the force accumulator: particles 0..N-1, then slot s at row N + s.
+    Returns (bp[nb+1] particle bounds, bk[nb+1] pair bounds, bs[nb+1] slot bounds, jrow[K] the
+    row pair k adds its j force to (j itself, or N + its slot when a later block owns j),
+    rptr[N+1], rrow and rpart: CSR by particle, the slot rows each particle collects after the
+    pass, in block order, and the particle of each entry)."""
     npair = pj.shape[0]
     bp = np.empty(nblock + 1, np.int64)
     bp[0] = 0
@@ -159,7 +161,7 @@ def block_layout(n: int, ptr: np.ndarray, pj: np.ndarray, nblock: int):
     bk = np.empty(nblock + 1, np.int64)
     for b in range(nblock + 1):
         bk[b] = ptr[bp[b]]
-    jslot = np.full(npair, -1, np.int64)
+    jrow = pj.copy()  # in-block j: its own row
     mark = np.full(n, -1, np.int64)
     slot_of = np.full(n, -1, np.int64)
     slot_particle = np.empty(npair, np.int64)
@@ -175,20 +177,22 @@ def block_layout(n: int, ptr: np.ndarray, pj: np.ndarray, nblock: int):
                 slot_of[j] = ns
                 slot_particle[ns] = j
                 ns += 1
-            jslot[k] = slot_of[j]
+            jrow[k] = n + slot_of[j]
         bs[b + 1] = ns
     rptr = np.zeros(n + 1, np.int64)
     for s in range(ns):
         rptr[slot_particle[s] + 1] += 1
     for q in range(n):
         rptr[q + 1] += rptr[q]
-    rslot = np.empty(ns, np.int64)
+    rrow = np.empty(ns, np.int64)
+    rpart = np.empty(ns, np.int64)
     pos = rptr[:-1].copy()
     for s in range(ns):  # ascending slots = ascending blocks
         q = slot_particle[s]
-        rslot[pos[q]] = s
+        rrow[pos[q]] = n + s
+        rpart[pos[q]] = q
         pos[q] += 1
-    return bp, bk, bs, jslot, rptr, rslot
+    return bp, bk, bs, jrow, rptr, rrow, rpart
 
 
 @njit(cache=True)
