@@ -47,10 +47,22 @@ def approach_inertial_number(sample: SampleCard, card: ExperimentCard) -> float:
     comp = card.compression
     return inertial_number(
         comp.approach_max_strain_rate_per_s * card.numerics.strain_rate_multiplier,
-        2.0 * sample.packing.radius_mm * 1e-3,
+        2.0 * sample.packing.radius_m,
         card.material.density_kg_m3 * approach_scaling(card),
         comp.approach_kPa * 1e3,
     )
+
+
+def _stage_rate(card: ExperimentCard) -> float:
+    """The p_T stages' strain-rate cap [1/s]."""
+    return card.compression.max_strain_rate_per_s * card.numerics.strain_rate_multiplier
+
+
+def _stage_start(card: ExperimentCard, p_T: float) -> float:
+    """The stress the p_T stage starts from [Pa]: the previous target (or the approach's)."""
+    comp = card.compression
+    below = [p for p in [comp.approach_kPa * 1e3, *comp.p_T_Pa] if p < p_T]
+    return max(below) if below else p_T
 
 
 # the gas speed-up keeps impact overlaps below this fraction of R*: a binary collision's outcome
@@ -124,13 +136,13 @@ def stage_scaling(card: ExperimentCard, sample: SampleCard, p_T: float) -> float
     s = num.density_scaling
     if num.stage_max_inertial_number is None:
         return s
-    comp = card.compression
-    below = [p for p in [comp.approach_kPa * 1e3, *comp.p_T_Pa] if p < p_T]
-    p0 = max(below) if below else p_T
-    rate = comp.max_strain_rate_per_s * num.strain_rate_multiplier
-    d = 2.0 * sample.packing.radius_mm * 1e-3
-    rho = card.material.density_kg_m3
-    s_I = scaling_for_inertial_number(num.stage_max_inertial_number, rate, d, rho, p0)
+    s_I = scaling_for_inertial_number(
+        num.stage_max_inertial_number,
+        _stage_rate(card),
+        2.0 * sample.packing.radius_m,
+        card.material.density_kg_m3,
+        _stage_start(card, p_T),
+    )
     return max(1.0, min(s, s_I))
 
 
@@ -439,20 +451,17 @@ def implied_inertial_numbers(card: ExperimentCard, sample: SampleCard) -> list[t
     """(phase, I) of each loaded compression phase of a random sample, a priori: I = rate x d x
     sqrt(rho s / p) at the phase's rate cap and reference stress (the approach stress for the
     approach's jamming and hold, the previous target for a p_T stage), with its density scaling."""
-    comp = card.compression
-    d = 2.0 * sample.packing.radius_mm * 1e-3
+    d = 2.0 * sample.packing.radius_m
     rho = card.material.density_kg_m3
     i_hold = approach_inertial_number(sample, card)
     out = []
-    if comp.approach_damping_from == "reached":
+    if card.compression.approach_damping_from == "reached":
         out.append(("approach: jamming", i_hold * approach_speedup_min(sample, card)))
     out.append(("approach: damped hold", i_hold))
-    rate = comp.max_strain_rate_per_s * card.numerics.strain_rate_multiplier
-    previous = comp.approach_kPa * 1e3
-    for p in comp.p_T_Pa:
-        s = stage_scaling(card, sample, p)
-        out.append((f"{p / 1e3:g} kPa", inertial_number(rate, d, rho * s, previous)))
-        previous = p
+    for p in card.compression.p_T_Pa:
+        rho_s = rho * stage_scaling(card, sample, p)
+        i = inertial_number(_stage_rate(card), d, rho_s, _stage_start(card, p))
+        out.append((f"{p / 1e3:g} kPa", i))
     return out
 
 
