@@ -126,7 +126,9 @@ def test_figure_1(camp, tmp_path):
     res = cli.invoke(app, ["plot", str(camp.random_dir), "--out", str(tmp_path), "--pT", "10"])
     assert res.exit_code == 0, res.output
     png = (tmp_path / "fig1.png").read_bytes()
-    assert png[:8] == b"\x89PNG\r\n\x1a\n" and (tmp_path / "fig1.pdf").read_bytes()[:4] == b"%PDF"
+    pdf = (tmp_path / "fig1.pdf").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and pdf[:4] == b"%PDF"
+    assert b"CreationDate" not in pdf  # the same results give the same bytes
     rows = rows_of(camp.random_dir)
     _, data = report.figure(rows, tmp_path, p_T=10.0)
     dense = data["samples"]["dense"]

@@ -555,7 +555,9 @@ def figure(rows: list[dict[str, Any]], out: Path, p_T: float = 100.0) -> tuple[l
         target = out / f"fig1.{ext}"
         tmp = target.with_name(f".{target.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
         try:
-            fig.savefig(tmp, format=ext, dpi=150)
+            # no creation date in the PDF: the same results give the same bytes
+            meta = {"CreationDate": None} if ext == "pdf" else {}
+            fig.savefig(tmp, format=ext, dpi=150, metadata=meta)
             os.replace(tmp, target)
         finally:
             with contextlib.suppress(FileNotFoundError):

@@ -1,4 +1,4 @@
-# The card as run by thermodem 0.2.0 (from experiments/random_release.yaml); every default filled in.
+# The card as run by thermodem 0.2.1 (from experiments/random_release.yaml); every default filled in.
 name: random_release
 description: 'Morimoto, O''Sullivan & Taborda - random packings grown by random sequential addition in
   a 20 mm periodic cube to e = 2.0 (5093 spheres), compressed with mu = 0.01 / 0.10 / 0.34, then heated:

@@ -1,4 +1,4 @@
-# The card as run by thermodem 0.2.0 (from experiments/regular_fix.yaml); every default filled in.
+# The card as run by thermodem 0.2.1 (from experiments/regular_fix.yaml); every default filled in.
 name: regular_fix
 description: Morimoto, O'Sullivan & Taborda - regular packings. FCC (3 cells per side, 108 spheres) and
   SC (5 cells per side, 125 spheres, the paper's N), compressed frictionless to each p_T, then heated

@@ -1,4 +1,4 @@
-# The card as run by thermodem 0.2.0 (from experiments/dense_weak_damping.yaml); every default filled in.
+# The card as run by thermodem 0.2.1 (from experiments/dense_weak_damping.yaml); every default filled in.
 name: dense_weak_damping
 description: 'Sensitivity of the Dense sample to the damping of the compression (README, "How close to
   the paper"): random_release''s Dense sample with local damping 0.005 instead of 0.10 while it is held
@@ -32,6 +32,8 @@ compression:
     model: local
     coefficient: 0.005
   approach_damping_from: reached
+  gas_speedup_max: 1.0
+  gas_speedup_pressure_fraction: 0.1
   servo_gain: 0.3
   servo_secant_floor: 0.02
   stress_tolerance: 0.001
@@ -61,6 +63,9 @@ numerics:
   preset: null
   timestep_factor: 0.2
   density_scaling: 100000.0
+  approach_density_scaling: null
+  stage_max_inertial_number: null
+  approach_max_inertial_number: null
   strain_rate_multiplier: 1.0
   skin_diameters: 0.1
   check_interval_steps: 200

@@ -1,4 +1,4 @@
-# The card as run by thermodem 0.2.0 (from experiments/random_release_ds1e4.yaml); every default filled in.
+# The card as run by thermodem 0.2.1 (from experiments/random_release_ds1e4.yaml); every default filled in.
 name: random_release_ds1e4
 description: 'The campaign of random_release.yaml with numerics.density_scaling 1e4 instead of 1e5 (the
   inertial number of every imposed strain rate sqrt(10) smaller): a sensitivity study, not the default.
@@ -54,6 +54,8 @@ compression:
     model: local
     coefficient: 0.1
   approach_damping_from: reached
+  gas_speedup_max: 1.0
+  gas_speedup_pressure_fraction: 0.1
   servo_gain: 0.3
   servo_secant_floor: 0.02
   stress_tolerance: 0.001
@@ -83,6 +85,9 @@ numerics:
   preset: null
   timestep_factor: 0.2
   density_scaling: 10000.0
+  approach_density_scaling: null
+  stage_max_inertial_number: null
+  approach_max_inertial_number: null
   strain_rate_multiplier: 1.0
   skin_diameters: 0.1
   check_interval_steps: 200

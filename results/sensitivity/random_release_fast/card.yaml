@@ -1,4 +1,4 @@
-# The card as run by thermodem 0.2.0 (from experiments/random_release_fast.yaml); every default filled in.
+# The card as run by thermodem 0.2.1 (from experiments/random_release_fast.yaml); every default filled in.
 name: random_release_fast
 description: 'The campaign of random_release.yaml at numerics preset ''fast'' (time-step factor 0.3 instead
   of 0.2, density scaling 1e5 as there): a measured speed/accuracy trade, not the default. Morimoto, O''Sullivan
@@ -54,6 +54,8 @@ compression:
     model: local
     coefficient: 0.1
   approach_damping_from: reached
+  gas_speedup_max: 1.0
+  gas_speedup_pressure_fraction: 0.1
   servo_gain: 0.3
   servo_secant_floor: 0.02
   stress_tolerance: 0.001
@@ -83,6 +85,9 @@ numerics:
   preset: fast
   timestep_factor: 0.3
   density_scaling: 100000.0
+  approach_density_scaling: null
+  stage_max_inertial_number: null
+  approach_max_inertial_number: null
   strain_rate_multiplier: 1.0
   skin_diameters: 0.1
   check_interval_steps: 200
