@@ -101,7 +101,7 @@ def initial_state(sample: SampleCard, card: ExperimentCard) -> State:
 
     mat = card.material.to_material()
     pk = sample.packing
-    radius = pk.radius_mm * 1e-3
+    radius = pk.radius_m
     if pk.kind in ("fcc", "sc"):
         st = packing.lattice(pk.kind, pk.cells, radius, material=mat)
     else:
@@ -164,7 +164,7 @@ def lattice_stage(sample: SampleCard, card: ExperimentCard, p_T: float) -> Stage
     t0 = time.perf_counter()
     mat = card.material.to_material()
     pk = sample.packing
-    st = packing.lattice_state_for_pressure(pk.kind, pk.cells, pk.radius_mm * 1e-3, p_T, mat)
+    st = packing.lattice_state_for_pressure(pk.kind, pk.cells, pk.radius_m, p_T, mat)
     st.density_scale = card.numerics.density_scaling
     eng = engine_for(st, None, 0.0, card)
     obs = observables(eng.measure())
