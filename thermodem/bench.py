@@ -255,8 +255,10 @@ def main(
             f"{r['steps_per_s']:.0f} steps/s, rebuilds {r['rebuilds']}, pairs {r['pairs']}, "
             f"contacts {r['contacts']} (median of {repeats} rounds)"
         )
+    compared = []  # (num, den) of the thermodem ratios quoted, for the fastest rounds below
     if len(threads) > 1:
-        out["speedup_threads"] = ratio(f"thermodem_{threads[-1]}", f"thermodem_{threads[0]}")
+        compared.append((f"thermodem_{threads[-1]}", f"thermodem_{threads[0]}"))
+        out["speedup_threads"] = ratio(*compared[-1])
         log(f"  {threads[-1]}-thread / {threads[0]}-thread speed-up: {out['speedup_threads']:.2f}x")
     for ranks in (1, 2):
         wall = median_of(f"lammps_{ranks}")
@@ -272,6 +274,7 @@ def main(
         for t in threads:
             q = ratio(f"thermodem_{t}", f"lammps_{ranks}")
             if q is not None and (t == ranks or t == threads[0]):
+                compared.append((f"thermodem_{t}", f"lammps_{ranks}"))
                 out[f"thermodem_{t}_over_lammps_{ranks}"] = q
                 log(f"  thermodem {t} thread(s) / LAMMPS {ranks} rank(s): {q:.2f}x")
     if "lammps_1" in out and "lammps_2" in out:
@@ -281,12 +284,9 @@ def main(
     # contended host the minima estimate each code's own speed better than the medians do
     best = {key: min(r[key] for r in out["rounds"] if key in r) for key in out["rounds"][0]}
     out["fastest"] = {"walls_s": best}
-    pairs = [(f"thermodem_{threads[-1]}", f"thermodem_{threads[0]}")] if len(threads) > 1 else []
-    pairs += [(f"thermodem_{threads[0]}", f"lammps_{r}") for r in (1, 2)]
-    pairs += [(f"thermodem_{threads[-1]}", "lammps_2")] if len(threads) > 1 else []
     shown = []
-    for num, den in pairs:
-        if num in best and den in best and num != den:
+    for num, den in compared:
+        if num in best and den in best:
             out["fastest"][f"{num}_over_{den}"] = best[den] / best[num]
             shown.append(f"{num} / {den} {best[den] / best[num]:.2f}x")
     if shown:
