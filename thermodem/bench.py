@@ -113,6 +113,10 @@ def time_engine(state, history, threads: int, steps: int, repeats: int = 3) -> d
         "contacts": m["n_contacts"],
         "dt_s": eng.dt,
         "skin_m": eng.skin,
+        # the last repeat's cut of the pair blocks over the threads at its end, and each thread's
+        # measured speed relative to the fastest (dem/balance.py; 0: no clock on this CPU)
+        "block_cut": [int(c) for c in eng._cut],
+        "thread_speed": [round(float(r / max(eng._rate.max(), 1e-300)), 3) for r in eng._rate],
     }
 
 
@@ -235,7 +239,17 @@ def main(
                 if loop is not None:
                     row[f"lammps_{t}"] = loop
         out["rounds"].append(row)
-        log(f"round {k + 1}/{repeats}: " + ", ".join(f"{c} {w:.2f} s" for c, w in row.items()))
+        cuts = [
+            f"{t} threads: blocks {'|'.join(map(str, last[t]['block_cut']))}, speeds "
+            + "/".join(f"{v:.2f}" for v in last[t]["thread_speed"])
+            for t in threads
+            if t > 1
+        ]
+        log(
+            f"round {k + 1}/{repeats}: "
+            + ", ".join(f"{c} {w:.2f} s" for c, w in row.items())
+            + (f" ({'; '.join(cuts)})" if cuts else "")
+        )
 
     def median_of(key):
         vals = [r[key] for r in out["rounds"] if key in r]

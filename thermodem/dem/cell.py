@@ -33,12 +33,6 @@ def shift_into(x: float, length: float) -> float:
     return x
 
 
-@njit(cache=True, inline="always")
-def chunks(n: int) -> int:
-    """Number of work chunks for a parallel loop of n items (fixed, thread-count independent)."""
-    return max(1, min(64, n // 256))
-
-
 def minimum_image_array(d: np.ndarray, box: np.ndarray) -> np.ndarray:
     """`minimum_image` over an array of separations (N x 3), with the kernels' exact rule."""
     d = np.asarray(d, dtype=np.float64)

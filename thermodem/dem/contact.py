@@ -32,6 +32,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from thermodem.dem.balance import cycles
 from thermodem.dem.cell import minimum_image
 
 FASTMATH = {"contract", "arcp", "nsz"}
@@ -52,7 +53,7 @@ def _add6(a, row, f0, f1, f2, t0, t1, t2):
 @njit(cache=True, parallel=True)
 def pair_forces(
     bp, bk, bs, x, v, omega, r, box, edot, pi, pj, jt, ft, acc, pf, pkn,
-    E_star, G_star, mu, dt, damp_n, damp_t, mass, store,
+    E_star, G_star, mu, dt, damp_n, damp_t, mass, store, cut, clk,
 ):  # fmt: skip
     """Forces of every listed pair, block by block: block b owns particles bp[b]..bp[b+1]-1
     (rows of ``acc``, N + N_slot x 6: force, torque), pairs bk[b]..bk[b+1]-1 and slot rows
@@ -62,32 +63,37 @@ def pair_forces(
     goes to ``pf[k]`` and its normal tangent stiffness to ``pkn[k]`` (0 when open), for the
     measurements; the time-stepping loop stores only on its last step. ``store`` is passed as a
     literal (`pair_forces_stored`, `integrate.run_steps`), so each case is compiled without the
-    other's branches (~3 % faster pass without store)."""
+    other's branches (~3 % faster pass without store). Thread t computes blocks
+    ``cut[t]..cut[t+1]-1`` (`balance`: any cut gives the same bits) and writes the cycles it
+    took to ``clk[0, t]``."""
     n = x.shape[0]
-    for b in prange(bp.shape[0] - 1):
-        for p in range(bp[b], bp[b + 1]):
-            for a in range(6):
-                acc[p, a] = 0.0
-        for s in range(n + bs[b], n + bs[b + 1]):
-            for a in range(6):
-                acc[s, a] = 0.0
-        pair_block(
-            bk[b], bk[b + 1], x.reshape(-1), v.reshape(-1), omega.reshape(-1), r, box, edot, pi,
-            pj, jt, ft.reshape(-1), acc.reshape(-1), pf.reshape(-1), pkn, E_star, G_star, mu, dt,
-            damp_n, damp_t, mass, store,
-        )  # fmt: skip
+    for t in prange(cut.shape[0] - 1):
+        c0 = cycles()
+        for b in range(cut[t], cut[t + 1]):
+            for p in range(bp[b], bp[b + 1]):
+                for a in range(6):
+                    acc[p, a] = 0.0
+            for s in range(n + bs[b], n + bs[b + 1]):
+                for a in range(6):
+                    acc[s, a] = 0.0
+            pair_block(
+                bk[b], bk[b + 1], x.reshape(-1), v.reshape(-1), omega.reshape(-1), r, box, edot,
+                pi, pj, jt, ft.reshape(-1), acc.reshape(-1), pf.reshape(-1), pkn, E_star, G_star,
+                mu, dt, damp_n, damp_t, mass, store,
+            )  # fmt: skip
+        clk[0, t] = cycles() - c0
 
 
 @njit(cache=True)
 def pair_forces_stored(
     bp, bk, bs, x, v, omega, r, box, edot, pi, pj, jt, ft, acc, pf, pkn,
-    E_star, G_star, mu, dt, damp_n, damp_t, mass,
+    E_star, G_star, mu, dt, damp_n, damp_t, mass, cut, clk,
 ):  # fmt: skip
     """`pair_forces` with ``store`` (for calls from Python): the literal flag selects the same
     compiled kernel as the stepping loop's last step (``store`` is a compile-time constant)."""
     pair_forces(
         bp, bk, bs, x, v, omega, r, box, edot, pi, pj, jt, ft, acc, pf, pkn,
-        E_star, G_star, mu, dt, damp_n, damp_t, mass, True,
+        E_star, G_star, mu, dt, damp_n, damp_t, mass, True, cut, clk,
     )  # fmt: skip
 
 

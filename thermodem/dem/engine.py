@@ -15,7 +15,8 @@ import numba
 import numpy as np
 
 from thermodem.dem import neighbors as nb
-from thermodem.dem.cell import chunks, minimum_image_array
+from thermodem.dem.balance import even_cut
+from thermodem.dem.cell import minimum_image_array
 from thermodem.dem.contact import pair_forces_stored
 from thermodem.dem.integrate import DAMPING_MODELS, particle_pass, run_steps
 from thermodem.dem.measure import contact_sums, coordination
@@ -93,7 +94,7 @@ class Engine:
         self._set_mass()
         n = state.n
         self.acc = np.zeros((n, 6))  # force | torque per particle, then the slots (_layout)
-        self._dmax = np.zeros(chunks(n))  # per-chunk displacement of the particle pass
+        self._cut = None  # the threads' blocks (balance.py), sized by _balance_state
         self.rebuilds = 0
         self.omega0 = 0.0  # natural frequency of the mean contact, for viscous damping
         self.steps = 0
@@ -168,7 +169,22 @@ class Engine:
         acc = np.zeros((n + int(self.bs[-1]), 6))
         acc[:n] = self.acc[:n]
         self.acc = acc
+        self._weight = (np.diff(self.bk) + np.diff(self.bp)).astype(np.float64)  # balance.py
         return jrow
+
+    def _balance_state(self):
+        """The threads' cut of the blocks and what the balancer knows (`balance.py`): kept while
+        the thread and block counts stay; the measured thread rates survive list rebuilds."""
+        nt = numba.get_num_threads()
+        cut = self._cut
+        if cut is None or cut.shape[0] != nt + 1 or cut[-1] != self.nblock:
+            if cut is None or cut.shape[0] != nt + 1:
+                self._rate = np.zeros(nt)
+                self._tick = np.zeros(1, np.int64)
+                self._clk = np.zeros((2, nt), np.int64)
+                self._dmax = np.zeros(nt)
+            self._cut = even_cut(self.nblock, nt)
+        return self._cut, self._clk, self._weight, self._rate, self._tick
 
     @property
     def F(self) -> np.ndarray:
@@ -266,16 +282,17 @@ class Engine:
         s = self.state
         d = self.damping
         pi, pj, jt, bk = self._unsigned()
+        cut, clk = self._balance_state()[:2]
         pair_forces_stored(
             self.bp, bk, self.bs, s.x, s.v, s.omega, s.radius, s.box, self.edot, pi, pj, jt,
             self.ft, self.acc, self.pf, self.pkn, self.E_star, self.G_star, self._mu_kernel, dt,
-            damp_n, damp_t, self.mass,
+            damp_n, damp_t, self.mass, cut, clk,
         )  # fmt: skip
         particle_pass(
             s.x, s.v, s.omega, self.acc, s.box, self.edot, self.x_ref, self.box_ref,
             *self._slots(), self.inv_m, self.inv_I, self.mass, self.inertia, dt,
             DAMPING_MODELS[d.model], d.coefficient, self.omega0, self.frictional, True, kick,
-            False, self._dmax,
+            False, self._dmax, self.bp, cut, clk,
         )  # fmt: skip
 
     def evaluate(self) -> None:
@@ -299,7 +316,7 @@ class Engine:
                 jt, *self._slots(), self.ft, self.pf, self.pkn,
                 self.inv_m, self.inv_I, self.mass, self.inertia, self.E_star, self.G_star,
                 self._mu_kernel, self.dt, model, d.coefficient, self.omega0, d.contact_normal,
-                d.contact_tangential, self._skin_budget(), self.cutoff,
+                d.contact_tangential, self._skin_budget(), self.cutoff, *self._balance_state(),
             )  # fmt: skip
             left -= done
             self.steps += done

@@ -20,8 +20,11 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from thermodem.dem.cell import chunks, minimum_image, shift_into
+from thermodem.dem.balance import cycles, rebalance
+from thermodem.dem.cell import minimum_image, shift_into
 from thermodem.dem.contact import pair_forces
+
+CHUNK = 256  # particles a chunk of the particle pass holds (about; its data stays in L1)
 
 NONE, LOCAL, VISCOUS = 0, 1, 2
 DAMPING_MODELS = {"none": NONE, "local": LOCAL, "viscous": VISCOUS}
@@ -54,7 +57,7 @@ def _kick(p, v, omega, acc, h, inv_m, inv_I, mass, inertia, model, c, w0, rotate
 @njit(cache=True, parallel=True)
 def particle_pass(
     x, v, omega, acc, box, edot, x_ref, box_ref, rptr, rrow, rpart, inv_m, inv_I, mass, inertia,
-    dt, model, c, w0, rotate, close, kick, drift, dmax,
+    dt, model, c, w0, rotate, close, kick, drift, dmax, bp, cut, clk,
 ):  # fmt: skip
     """One pass over the particles doing, in this order, what the step needs of each:
     ``close``: add the forces later blocks left in its slots (rows ``rrow[rptr[p]:rptr[p+1]]``
@@ -63,14 +66,14 @@ def particle_pass(
     on any number of threads), then with ``kick`` the second half kick of the step just
     computed; ``drift``: the first half kick of the next step,
     the drift (affine + fluctuation) and its squared non-affine displacement since the list was
-    built, reduced per fixed chunk into ``dmax``. Fusing the end of one step with the start of
-    the next reads every particle once per step from memory instead of four times: each chunk
-    (~270 particles, its data in L1) goes through one short loop per phase, so every flag is
-    tested once per chunk and each loop stays simple (77 -> 61 us undamped, 110 -> 88 local on
-    the standard state against one loop doing all phases per particle; the same bits)."""
+    built, reduced per thread into ``dmax[t]`` (a maximum: the same on any split). Fusing the end
+    of one step with the start of the next reads every particle once per step from memory
+    instead of four times: each chunk (~`CHUNK` particles, its data in L1) goes through one
+    short loop per phase, so every flag is tested once per chunk and each loop stays simple
+    (77 -> 61 us undamped, 110 -> 88 local on the standard state against one loop doing all
+    phases per particle; the same bits). Thread t integrates the particles of its pair blocks,
+    ``bp[cut[t]]..bp[cut[t+1]]-1`` (`balance`), and writes the cycles it took to ``clk[1, t]``."""
     h = 0.5 * dt
-    n = x.shape[0]
-    nchunk = dmax.shape[0]
     # loop invariants as scalars: the kernel writes arrays, so LLVM cannot hoist array reads
     f0 = 1.0 + edot[0] * dt
     f1 = 1.0 + edot[1] * dt
@@ -81,34 +84,42 @@ def particle_pass(
     s0 = b0 / box_ref[0]
     s1 = b1 / box_ref[1]
     s2 = b2 / box_ref[2]
-    for ch in prange(nchunk):
+    for t in prange(cut.shape[0] - 1):
+        c0 = cycles()
         m = 0.0
-        lo = np.uint64(ch * n // nchunk)
-        hi = np.uint64((ch + 1) * n // nchunk)
-        if close:
-            for e in range(rptr[lo], rptr[hi]):
-                p = rpart[e]
-                s = rrow[e]
-                for a in range(3):
-                    acc[p, a] += acc[s, a]
-                if rotate:
+        p0 = bp[cut[t]]
+        p1 = bp[cut[t + 1]]
+        nc = max(1, (p1 - p0) // CHUNK)
+        for ch in range(nc):
+            lo = np.uint64(p0 + ch * (p1 - p0) // nc)
+            hi = np.uint64(p0 + (ch + 1) * (p1 - p0) // nc)
+            if close:
+                for e in range(rptr[lo], rptr[hi]):
+                    p = rpart[e]
+                    s = rrow[e]
                     for a in range(3):
-                        acc[p, 3 + a] += acc[s, 3 + a]
-            if kick:
+                        acc[p, a] += acc[s, a]
+                    if rotate:
+                        for a in range(3):
+                            acc[p, 3 + a] += acc[s, 3 + a]
+                if kick:
+                    for p in range(lo, hi):
+                        _kick(
+                            p, v, omega, acc, h, inv_m, inv_I, mass, inertia, model, c, w0, rotate
+                        )
+            if drift:
                 for p in range(lo, hi):
                     _kick(p, v, omega, acc, h, inv_m, inv_I, mass, inertia, model, c, w0, rotate)
-        if drift:
-            for p in range(lo, hi):
-                _kick(p, v, omega, acc, h, inv_m, inv_I, mass, inertia, model, c, w0, rotate)
-            for p in range(lo, hi):
-                x[p, 0] = shift_into(x[p, 0] * f0 + v[p, 0] * dt, b0)
-                x[p, 1] = shift_into(x[p, 1] * f1 + v[p, 1] * dt, b1)
-                x[p, 2] = shift_into(x[p, 2] * f2 + v[p, 2] * dt, b2)
-                d0 = minimum_image(x[p, 0] - x_ref[p, 0] * s0, b0)
-                d1 = minimum_image(x[p, 1] - x_ref[p, 1] * s1, b1)
-                d2 = minimum_image(x[p, 2] - x_ref[p, 2] * s2, b2)
-                m = max(m, d0 * d0 + d1 * d1 + d2 * d2)
-        dmax[ch] = m
+                for p in range(lo, hi):
+                    x[p, 0] = shift_into(x[p, 0] * f0 + v[p, 0] * dt, b0)
+                    x[p, 1] = shift_into(x[p, 1] * f1 + v[p, 1] * dt, b1)
+                    x[p, 2] = shift_into(x[p, 2] * f2 + v[p, 2] * dt, b2)
+                    d0 = minimum_image(x[p, 0] - x_ref[p, 0] * s0, b0)
+                    d1 = minimum_image(x[p, 1] - x_ref[p, 1] * s1, b1)
+                    d2 = minimum_image(x[p, 2] - x_ref[p, 2] * s2, b2)
+                    m = max(m, d0 * d0 + d1 * d1 + d2 * d2)
+        dmax[t] = m
+        clk[1, t] = cycles() - c0
 
 
 @njit(cache=True)
@@ -116,21 +127,25 @@ def run_steps(
     nsteps, x, v, omega, acc, r, box, edot, x_ref, box_ref,
     pi, pj, bp, bk, bs, jt, rptr, rrow, rpart, ft, pf, pkn,
     inv_m, inv_I, mass, inertia, E_star, G_star, mu, dt, model, c, w0, damp_n, damp_t,
-    skin_budget, cutoff,
+    skin_budget, cutoff, cut, clk, weight, rate, tick,
 ):  # fmt: skip
     """Advance up to ``nsteps`` steps. Returns the number of steps completed; it stops early,
     after a drift and *before* that step's forces, when a pair outside the neighbour list could
     have closed (the caller, ``Engine.run``, rebuilds the list and computes that step's forces).
-    Per-pair forces and stiffnesses (``pf``, ``pkn``) are stored on the last step only."""
+    Per-pair forces and stiffnesses (``pf``, ``pkn``) are stored on the last step only. After
+    each step the threads' cut of the blocks may move toward the faster threads
+    (`balance.rebalance`: ``cut``, ``clk``, ``weight``, ``rate``, ``tick``; never a change of
+    bits)."""
     rotate = mu >= 0.0
     # runtime (not literal) booleans: a literal True/False would make Numba compile particle_pass
     # once more per combination (measured: 3 compilations, +9 s of cold JIT)
     yes = nsteps >= 0
     no = not yes
-    dmax = np.zeros(chunks(x.shape[0]))
+    dmax = np.zeros(cut.shape[0] - 1)
+    trial = np.empty_like(cut)
     particle_pass(
         x, v, omega, acc, box, edot, x_ref, box_ref, rptr, rrow, rpart, inv_m, inv_I, mass,
-        inertia, dt, model, c, w0, rotate, no, no, yes, dmax,
+        inertia, dt, model, c, w0, rotate, no, no, yes, dmax, bp, cut, clk,
     )  # fmt: skip
     for s in range(nsteps):
         strain = 0.0
@@ -145,15 +160,16 @@ def run_steps(
         if last:  # literal flags: two compiled kernels, neither with the other's branches
             pair_forces(
                 bp, bk, bs, x, v, omega, r, box, edot, pi, pj, jt, ft, acc, pf, pkn,
-                E_star, G_star, mu, dt, damp_n, damp_t, mass, True,
+                E_star, G_star, mu, dt, damp_n, damp_t, mass, True, cut, clk,
             )  # fmt: skip
         else:
             pair_forces(
                 bp, bk, bs, x, v, omega, r, box, edot, pi, pj, jt, ft, acc, pf, pkn,
-                E_star, G_star, mu, dt, damp_n, damp_t, mass, False,
+                E_star, G_star, mu, dt, damp_n, damp_t, mass, False, cut, clk,
             )  # fmt: skip
         particle_pass(
             x, v, omega, acc, box, edot, x_ref, box_ref, rptr, rrow, rpart, inv_m, inv_I, mass,
-            inertia, dt, model, c, w0, rotate, yes, yes, not last, dmax,
+            inertia, dt, model, c, w0, rotate, yes, yes, not last, dmax, bp, cut, clk,
         )  # fmt: skip
+        rebalance(tick, cut, clk, weight, rate, trial)
     return nsteps, False
