@@ -5,11 +5,11 @@ Every block's result is independent of the thread that computes it (contact.py: 
 its own particles and slots in a fixed order), so the cut changes only the time, never a bit.
 The step's two parallel passes both end at a barrier, so a static even split runs at the pace
 of the slowest core. On a shared host one virtual CPU at a time ran at about half speed for
-seconds (session 10: 320 against 190 us of busy pair pass for the same four blocks); laptops
+seconds (session 10: 320 against 190 us of busy pair pass for four blocks each); laptops
 with performance and efficiency cores are uneven by design. Each thread times its own share
 with the cycle counter; every `CHECK` steps the blocks are cut again in proportion to the
 measured rates, and the cut moves only if that is predicted to shorten the step by more than
-`HYSTERESIS` (moving a block moves its particles' data between caches once).
+5 % (`HYSTERESIS`; moving a block moves its particles' data between caches once).
 
 The particle pass follows the same cut (thread t integrates the particles of its blocks), so a
 thread reads and writes the same particles in both passes.
