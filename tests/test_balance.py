@@ -10,8 +10,8 @@ from thermodem.dem import balance
 from thermodem.dem.engine import Damping, Engine
 
 
-def _state(nt: int):
-    return np.zeros(nt), np.zeros(1, np.int64), np.zeros(nt + 1, np.int64)
+def _state(nt: int, nb: int = 8):
+    return np.zeros(nt), np.zeros(1, np.int64), balance.workspace(nt, nb)
 
 
 @pytest.mark.parametrize(
@@ -40,11 +40,11 @@ def test_best_cut_weighs_uneven_blocks():
 
 def test_rebalance_moves_toward_the_faster_thread_every_check():
     """Thread 1 three times as fast: after `CHECK` steps the cut gives it 6 of the 8 blocks."""
-    rate, tick, trial = _state(2)
+    rate, tick, work = _state(2)
     cut = balance.even_cut(8, 2)
     w = np.ones(8)
-    clk = np.array([[3000, 1000], [0, 0]], np.int64)  # 4 blocks each: 3000 and 1000 cycles
-    moved = [balance.rebalance(tick, cut, clk, w, rate, trial) for _ in range(balance.CHECK)]
+    clk = np.array([3000, 1000], np.int64)  # 4 blocks each: 3000 and 1000 cycles
+    moved = [balance.rebalance(tick, cut, clk, w, rate, work) for _ in range(balance.CHECK)]
     assert not any(moved[:-1]) and moved[-1]
     assert list(cut) == [0, 2, 8]
     assert rate[1] / rate[0] == pytest.approx(3.0, rel=1e-12)
@@ -52,21 +52,30 @@ def test_rebalance_moves_toward_the_faster_thread_every_check():
 
 def test_rebalance_holds_the_cut_for_a_small_difference():
     """20 % faster thread 1: moving a block (1/8 of the work) would not shorten the step."""
-    rate, tick, trial = _state(2)
+    rate, tick, work = _state(2)
     cut = balance.even_cut(8, 2)
-    clk = np.array([[1200, 1000], [0, 0]], np.int64)
+    clk = np.array([1200, 1000], np.int64)
     for _ in range(4 * balance.CHECK):
-        assert not balance.rebalance(tick, cut, clk, np.ones(8), rate, trial)
+        assert not balance.rebalance(tick, cut, clk, np.ones(8), rate, work)
     assert list(cut) == [0, 4, 8]
 
 
 def test_rebalance_without_a_clock_keeps_the_even_cut():
-    rate, tick, trial = _state(2)
+    rate, tick, work = _state(2)
     cut = balance.even_cut(8, 2)
-    zero = np.zeros((2, 2), np.int64)
+    zero = np.zeros(2, np.int64)
     for _ in range(2 * balance.CHECK):
-        assert not balance.rebalance(tick, cut, zero, np.ones(8), rate, trial)
+        assert not balance.rebalance(tick, cut, zero, np.ones(8), rate, work)
     assert list(cut) == [0, 4, 8] and not rate.any()
+
+
+def test_particle_units_weigh_particles_and_slots():
+    rptr = np.array([0, 2, 2, 5] + [5] * 67 + [9], np.int64)  # 71 particles, 9 slot entries
+    w = balance.unit_weights(71, rptr)
+    assert list(w) == [64.0 + 5.0, 7.0 + 4.0]
+    pcut = np.zeros(3, np.int64)
+    balance.to_particles(np.array([0, 1, 2]), pcut, 71)
+    assert list(pcut) == [0, 64, 71]
 
 
 def test_the_clock_counts_up():
@@ -87,8 +96,9 @@ def test_the_clock_counts_up():
 
 
 def test_any_cut_gives_the_same_bits(dense_frictional, monkeypatch):
-    """A run on 2 threads whose cut is forced to uneven splits between its segments (and moved
-    by the balancer within them) ends bit for bit where the 1-thread run ends."""
+    """A run on 2 threads whose cuts (pair blocks, particle units) are forced to uneven splits
+    between its segments (and moved by the balancer within them) ends bit for bit where the
+    1-thread run ends."""
     import numba
 
     from thermodem.dem import neighbors
@@ -104,9 +114,12 @@ def test_any_cut_gives_the_same_bits(dense_frictional, monkeypatch):
         st.v[:] = np.random.default_rng(7).normal(scale=1e-6, size=st.v.shape)
         eng = Engine(st, res.history, mu=0.35, damping=Damping("local", 0.1), threads=threads)
         assert eng.nblock == 16
-        for c in cuts * (4 // len(cuts)):
+        nu = eng._ucut[-1]
+        for q, c in enumerate(cuts * (4 // len(cuts))):
             if c is not None:
                 eng._cut[:] = c
+                eng._ucut[:] = [0, (nu * (q + 1)) // 5, nu]  # 1/5 .. 4/5 of the particles
+                balance.to_particles(eng._ucut, eng._pcut, st.n)
             eng.run(1000)
         out.append((st.x.copy(), st.v.copy(), st.omega.copy(), eng.ft.copy(), eng.measure()["p"]))
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)

@@ -113,9 +113,10 @@ def time_engine(state, history, threads: int, steps: int, repeats: int = 3) -> d
         "contacts": m["n_contacts"],
         "dt_s": eng.dt,
         "skin_m": eng.skin,
-        # the last repeat's cut of the pair blocks over the threads at its end, and each thread's
-        # measured speed relative to the fastest (dem/balance.py; 0: no clock on this CPU)
+        # the last repeat's cuts over the threads at its end (pair blocks, particles) and each
+        # thread's measured pair-pass speed relative to the fastest (dem/balance.py; 0: no clock)
         "block_cut": [int(c) for c in eng._cut],
+        "particle_cut": [int(c) for c in eng._pcut],
         "thread_speed": [round(float(r / max(eng._rate.max(), 1e-300)), 3) for r in eng._rate],
     }
 

@@ -11,8 +11,12 @@ with the cycle counter; every `CHECK` steps the blocks are cut again in proporti
 measured rates, and the cut moves only if that is predicted to shorten the step by more than
 5 % (`HYSTERESIS`; moving a block moves its particles' data between caches once).
 
-The particle pass follows the same cut (thread t integrates the particles of its blocks), so a
-thread reads and writes the same particles in both passes.
+The particle pass has its own cut, over units of `PUNIT` particles weighted by their particles
+and slot entries, balanced the same way by its own clock. It is not tied to the pair cut: the
+blocks hold equal pair counts, not equal particle counts (the first blocks hold the pairs across
+the periodic boundary), and the later blocks' particles collect all the slots, so a particle
+pass aligned to the blocks ran 3.6 % slower on two threads than one split by particles (session
+10). Where a slow CPU moves both cuts they move together, so few particles cross cores.
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 CHECK = 16  # steps between two looks at the cut
+PUNIT = 64  # particles per unit of the particle pass's cut
 SMOOTH = 0.2  # weight of the latest step in each thread's rate (exponential average)
 HYSTERESIS = 0.95  # a new cut must be predicted to take less than this fraction of the current
 
@@ -53,9 +58,35 @@ def cycles(typingctx):
     return sig, codegen
 
 
+def unit_weights(n: int, rptr: np.ndarray) -> np.ndarray:
+    """Weight of each `PUNIT`-particle unit of the particle pass: its particles plus the slot
+    entries it sums (``rptr``: the slots' CSR bounds by particle)."""
+    lo = np.arange(0, n, PUNIT)
+    hi = np.minimum(lo + PUNIT, n)
+    return ((hi - lo) + (rptr[hi] - rptr[lo])).astype(np.float64)
+
+
+@njit(cache=True)
+def to_particles(ucut, pcut, n):
+    """The particle bounds ``pcut`` of a cut ``ucut`` over `PUNIT`-particle units."""
+    for t in range(ucut.shape[0]):
+        pcut[t] = min(ucut[t] * PUNIT, n)
+
+
 def even_cut(nblock: int, nthread: int) -> np.ndarray:
     """Blocks of thread t: ``cut[t]..cut[t+1]-1``, as even as whole blocks allow."""
     return np.array([(t * nblock) // nthread for t in range(nthread + 1)], np.int64)
+
+
+def workspace(nthread: int, nblock: int) -> tuple:
+    """The arrays `rebalance` works in (allocated once per run, not in the step loop): a trial
+    cut, the blocks' cumulative weights and the DP's tables."""
+    return (
+        np.zeros(nthread + 1, np.int64),
+        np.zeros(nblock + 1),
+        np.zeros((nthread + 1, nblock + 1)),
+        np.zeros((nthread + 1, nblock + 1), np.int64),
+    )
 
 
 @njit(cache=True)
@@ -65,11 +96,22 @@ def best_cut(weight, rate, cut):
     nb = weight.shape[0]
     nt = rate.shape[0]
     cum = np.zeros(nb + 1)
+    t_best = np.zeros((nt + 1, nb + 1))
+    arg = np.zeros((nt + 1, nb + 1), np.int64)
+    return _best_cut(weight, rate, cut, cum, t_best, arg)
+
+
+@njit(cache=True)
+def _best_cut(weight, rate, cut, cum, t_best, arg):
+    """`best_cut` in given work arrays (`workspace`)."""
+    nb = weight.shape[0]
+    nt = rate.shape[0]
+    cum[0] = 0.0
     for b in range(nb):
         cum[b + 1] = cum[b] + weight[b]
     # t_best[t, b]: the least slowest time of threads 0..t-1 given blocks 0..b-1
-    t_best = np.full((nt + 1, nb + 1), np.inf)
-    arg = np.zeros((nt + 1, nb + 1), np.int64)
+    t_best[:, :] = np.inf
+    arg[:, :] = 0
     t_best[0, 0] = 0.0
     for t in range(1, nt + 1):
         for b in range(nb + 1):
@@ -97,15 +139,16 @@ def predicted(weight, rate, cut):
 
 
 @njit(cache=True)
-def rebalance(tick, cut, clk, weight, rate, trial):
-    """After a step: fold each thread's measured cycles (``clk``: pair pass row 0, particle pass
-    row 1) into its rate, and every `CHECK` steps (``tick[0]`` counts them across calls) move
-    ``cut`` if a better one is predicted.
+def rebalance(tick, cut, clk, weight, rate, work):
+    """After a step: fold each thread's measured cycles in one pass (``clk[t]``) into its rate,
+    and every `CHECK` steps (``tick[0]`` counts them across calls) move ``cut`` (over the units
+    of ``weight``) if a better one is predicted.
     ``rate`` starts at 0 (no measurement yet); a thread with no blocks keeps its rate (the
-    others' mean until it has one). Returns whether the cut moved."""
+    others' mean until it has one). ``work``: the arrays of `workspace`. Returns whether the
+    cut moved."""
     nt = rate.shape[0]
     for t in range(nt):
-        c = clk[0, t] + clk[1, t]
+        c = clk[t]
         w = 0.0
         for b in range(cut[t], cut[t + 1]):
             w += weight[b]
@@ -127,8 +170,9 @@ def rebalance(tick, cut, clk, weight, rate, trial):
     for t in range(nt):  # a thread without blocks yet: assume the mean rate
         if rate[t] <= 0.0:
             rate[t] = known / count
+    trial, cum, t_best, arg = work
     now = predicted(weight, rate, cut)
-    if best_cut(weight, rate, trial) >= HYSTERESIS * now:
+    if _best_cut(weight, rate, trial, cum, t_best, arg) >= HYSTERESIS * now:
         return False
     for t in range(nt + 1):
         cut[t] = trial[t]

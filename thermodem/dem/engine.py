@@ -15,7 +15,7 @@ import numba
 import numpy as np
 
 from thermodem.dem import neighbors as nb
-from thermodem.dem.balance import even_cut
+from thermodem.dem.balance import PUNIT, even_cut, unit_weights, workspace
 from thermodem.dem.cell import minimum_image_array
 from thermodem.dem.contact import pair_forces_stored
 from thermodem.dem.integrate import DAMPING_MODELS, particle_pass, run_steps
@@ -169,22 +169,34 @@ class Engine:
         acc = np.zeros((n + int(self.bs[-1]), 6))
         acc[:n] = self.acc[:n]
         self.acc = acc
-        self._weight = (np.diff(self.bk) + np.diff(self.bp)).astype(np.float64)  # balance.py
+        self._weight = np.diff(self.bk).astype(np.float64)  # balance.py: pairs per block
+        self._pweight = unit_weights(n, self.rptr)  # and per unit of the particle pass
         return jrow
 
     def _balance_state(self):
-        """The threads' cut of the blocks and what the balancer knows (`balance.py`): kept while
-        the thread and block counts stay; the measured thread rates survive list rebuilds."""
+        """The threads' cuts and what the balancer knows (`balance.py`): the pair blocks' cut
+        (kept while the thread and block counts stay) and the particle pass's (kept while the
+        thread count stays); the measured thread rates survive list rebuilds."""
         nt = numba.get_num_threads()
-        cut = self._cut
-        if cut is None or cut.shape[0] != nt + 1 or cut[-1] != self.nblock:
-            if cut is None or cut.shape[0] != nt + 1:
-                self._rate = np.zeros(nt)
-                self._tick = np.zeros(1, np.int64)
-                self._clk = np.zeros((2, nt), np.int64)
-                self._dmax = np.zeros(nt)
+        if self._cut is None or self._cut.shape[0] != nt + 1:
+            self._rate = np.zeros(nt)
+            self._tick = np.zeros(1, np.int64)
+            self._clk = np.zeros((2, nt), np.int64)
+            self._dmax = np.zeros(nt)
+            nunit = self._pweight.shape[0]
+            self._ucut = even_cut(nunit, nt)
+            self._pcut = np.minimum(self._ucut * PUNIT, self.state.n)
+            self._prate = np.zeros(nt)
+            self._ptick = np.zeros(1, np.int64)
+            self._pwork = workspace(nt, nunit)
+            self._cut = None
+        if self._cut is None or self._cut[-1] != self.nblock:
             self._cut = even_cut(self.nblock, nt)
-        return self._cut, self._clk, self._weight, self._rate, self._tick
+            self._work = workspace(nt, self.nblock)
+        return (
+            self._cut, self._clk, self._weight, self._rate, self._tick, self._work, self._ucut,
+            self._pcut, self._pweight, self._prate, self._ptick, self._pwork,
+        )  # fmt: skip
 
     @property
     def F(self) -> np.ndarray:
@@ -292,7 +304,7 @@ class Engine:
             s.x, s.v, s.omega, self.acc, s.box, self.edot, self.x_ref, self.box_ref,
             *self._slots(), self.inv_m, self.inv_I, self.mass, self.inertia, dt,
             DAMPING_MODELS[d.model], d.coefficient, self.omega0, self.frictional, True, kick,
-            False, self._dmax, self.bp, cut, clk,
+            False, self._dmax, self._pcut, clk,
         )  # fmt: skip
 
     def evaluate(self) -> None:

@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from thermodem.dem.balance import cycles, rebalance
+from thermodem.dem.balance import cycles, rebalance, to_particles
 from thermodem.dem.cell import minimum_image, shift_into
 from thermodem.dem.contact import pair_forces
 
@@ -57,7 +57,7 @@ def _kick(p, v, omega, acc, h, inv_m, inv_I, mass, inertia, model, c, w0, rotate
 @njit(cache=True, parallel=True)
 def particle_pass(
     x, v, omega, acc, box, edot, x_ref, box_ref, rptr, rrow, rpart, inv_m, inv_I, mass, inertia,
-    dt, model, c, w0, rotate, close, kick, drift, dmax, bp, cut, clk,
+    dt, model, c, w0, rotate, close, kick, drift, dmax, pcut, clk,
 ):  # fmt: skip
     """One pass over the particles doing, in this order, what the step needs of each:
     ``close``: add the forces later blocks left in its slots (rows ``rrow[rptr[p]:rptr[p+1]]``
@@ -71,8 +71,8 @@ def particle_pass(
     instead of four times: each chunk (~`CHUNK` particles, its data in L1) goes through one
     short loop per phase, so every flag is tested once per chunk and each loop stays simple
     (77 -> 61 us undamped, 110 -> 88 local on the standard state against one loop doing all
-    phases per particle; the same bits). Thread t integrates the particles of its pair blocks,
-    ``bp[cut[t]]..bp[cut[t+1]]-1`` (`balance`), and writes the cycles it took to ``clk[1, t]``."""
+    phases per particle; the same bits). Thread t integrates particles ``pcut[t]..pcut[t+1]-1``
+    (`balance`: any cut gives the same bits) and writes the cycles it took to ``clk[1, t]``."""
     h = 0.5 * dt
     # loop invariants as scalars: the kernel writes arrays, so LLVM cannot hoist array reads
     f0 = 1.0 + edot[0] * dt
@@ -84,11 +84,11 @@ def particle_pass(
     s0 = b0 / box_ref[0]
     s1 = b1 / box_ref[1]
     s2 = b2 / box_ref[2]
-    for t in prange(cut.shape[0] - 1):
+    for t in prange(pcut.shape[0] - 1):
         c0 = cycles()
         m = 0.0
-        p0 = bp[cut[t]]
-        p1 = bp[cut[t + 1]]
+        p0 = pcut[t]
+        p1 = pcut[t + 1]
         nc = max(1, (p1 - p0) // CHUNK)
         for ch in range(nc):
             lo = np.uint64(p0 + ch * (p1 - p0) // nc)
@@ -127,25 +127,26 @@ def run_steps(
     nsteps, x, v, omega, acc, r, box, edot, x_ref, box_ref,
     pi, pj, bp, bk, bs, jt, rptr, rrow, rpart, ft, pf, pkn,
     inv_m, inv_I, mass, inertia, E_star, G_star, mu, dt, model, c, w0, damp_n, damp_t,
-    skin_budget, cutoff, cut, clk, weight, rate, tick,
+    skin_budget, cutoff, cut, clk, weight, rate, tick, work, ucut, pcut, pweight, prate, ptick,
+    pwork,
 ):  # fmt: skip
     """Advance up to ``nsteps`` steps. Returns the number of steps completed; it stops early,
     after a drift and *before* that step's forces, when a pair outside the neighbour list could
     have closed (the caller, ``Engine.run``, rebuilds the list and computes that step's forces).
     Per-pair forces and stiffnesses (``pf``, ``pkn``) are stored on the last step only. After
-    each step the threads' cut of the blocks may move toward the faster threads
-    (`balance.rebalance`: ``cut``, ``clk``, ``weight``, ``rate``, ``tick``; never a change of
-    bits)."""
+    each step the threads' cuts may move toward the faster threads (`balance.rebalance`): of the
+    pair blocks (``cut``, ``weight``, ``rate``, ``tick``, ``work``) and of the particle pass's
+    units (``ucut``, particle bounds ``pcut``, ``pweight``, ``prate``, ``ptick``, ``pwork``);
+    ``clk`` holds each pass's cycles per thread. Never a change of bits."""
     rotate = mu >= 0.0
     # runtime (not literal) booleans: a literal True/False would make Numba compile particle_pass
     # once more per combination (measured: 3 compilations, +9 s of cold JIT)
     yes = nsteps >= 0
     no = not yes
     dmax = np.zeros(cut.shape[0] - 1)
-    trial = np.empty_like(cut)
     particle_pass(
         x, v, omega, acc, box, edot, x_ref, box_ref, rptr, rrow, rpart, inv_m, inv_I, mass,
-        inertia, dt, model, c, w0, rotate, no, no, yes, dmax, bp, cut, clk,
+        inertia, dt, model, c, w0, rotate, no, no, yes, dmax, pcut, clk,
     )  # fmt: skip
     for s in range(nsteps):
         strain = 0.0
@@ -169,7 +170,9 @@ def run_steps(
             )  # fmt: skip
         particle_pass(
             x, v, omega, acc, box, edot, x_ref, box_ref, rptr, rrow, rpart, inv_m, inv_I, mass,
-            inertia, dt, model, c, w0, rotate, yes, yes, not last, dmax, bp, cut, clk,
+            inertia, dt, model, c, w0, rotate, yes, yes, not last, dmax, pcut, clk,
         )  # fmt: skip
-        rebalance(tick, cut, clk, weight, rate, trial)
+        rebalance(tick, cut, clk[0], weight, rate, work)
+        if rebalance(ptick, ucut, clk[1], pweight, prate, pwork):
+            to_particles(ucut, pcut, x.shape[0])
     return nsteps, False
