@@ -241,7 +241,8 @@ def main(
                     row[f"lammps_{t}"] = loop
         out["rounds"].append(row)
         cuts = [
-            f"{t} threads: blocks {'|'.join(map(str, last[t]['block_cut']))}, speeds "
+            f"{t} threads: blocks {'|'.join(map(str, last[t]['block_cut']))}, particles "
+            f"{'|'.join(map(str, last[t]['particle_cut']))}, speeds "
             + "/".join(f"{v:.2f}" for v in last[t]["thread_speed"])
             for t in threads
             if t > 1
