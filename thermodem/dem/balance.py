@@ -172,8 +172,8 @@ def rebalance(tick, cut, clk, weight, rate, work):
             rate[t] = known / count
     trial, cum, t_best, arg = work
     now = predicted(weight, rate, cut)
-    if _best_cut(weight, rate, trial, cum, t_best, arg) >= HYSTERESIS * now:
-        return False
+    if not _best_cut(weight, rate, trial, cum, t_best, arg) < HYSTERESIS * now:
+        return False  # (written so that a non-finite prediction keeps the cut too)
     for t in range(nt + 1):
         cut[t] = trial[t]
     return True
