@@ -10,8 +10,8 @@ alternate it between two checkouts to compare versions side by side, e.g.::
     done
 
 Prints the version, the microseconds a step on each thread count, and, where the engine has it
-(0.2.2 and later), the threads' final cut of the pair blocks and their measured relative speeds
-(`thermodem/dem/balance.py`). The standard state is the committed one
+(0.2.2 and later), the threads' final cuts (pair blocks, particles) and their measured relative
+speeds (`Engine.thread_balance`). The standard state is the committed one
 (`results/bench/standard_state.h5`), read from this checkout whatever the working directory.
 """
 
@@ -43,10 +43,14 @@ def main() -> None:
         eng.run(args.steps)
         us = (time.perf_counter() - t0) / args.steps * 1e6
         line = f"{t} thread(s) {us:.1f} us/step"
-        if t > 1 and getattr(eng, "_cut", None) is not None:
-            top = max(float(eng._rate.max()), 1e-300)
-            speeds = "/".join(f"{r / top:.2f}" for r in eng._rate)
-            line += f" (blocks {'|'.join(map(str, eng._cut))}, speeds {speeds})"
+        if t > 1 and hasattr(eng, "thread_balance"):  # 0.2.2 and later
+            b = eng.thread_balance()
+            line += (
+                f" (blocks {'|'.join(map(str, b['block_cut']))}, particles "
+                f"{'|'.join(map(str, b['particle_cut']))}, speeds "
+                + "/".join(f"{v:.2f}" for v in b["thread_speed"])
+                + ")"
+            )
         out.append(line)
     print("; ".join(out))
 

@@ -113,11 +113,7 @@ def time_engine(state, history, threads: int, steps: int, repeats: int = 3) -> d
         "contacts": m["n_contacts"],
         "dt_s": eng.dt,
         "skin_m": eng.skin,
-        # the last repeat's cuts over the threads at its end (pair blocks, particles) and each
-        # thread's measured pair-pass speed relative to the fastest (dem/balance.py; 0: no clock)
-        "block_cut": [int(c) for c in eng._cut],
-        "particle_cut": [int(c) for c in eng._pcut],
-        "thread_speed": [round(float(r / max(eng._rate.max(), 1e-300)), 3) for r in eng._rate],
+        **eng.thread_balance(),  # the last repeat's cuts and thread speeds at its end
     }
 
 

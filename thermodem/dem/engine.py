@@ -15,7 +15,7 @@ import numba
 import numpy as np
 
 from thermodem.dem import neighbors as nb
-from thermodem.dem.balance import PUNIT, even_cut, unit_weights, workspace
+from thermodem.dem.balance import even_cut, to_particles, unit_weights, workspace
 from thermodem.dem.cell import minimum_image_array
 from thermodem.dem.contact import pair_forces_stored
 from thermodem.dem.integrate import DAMPING_MODELS, particle_pass, run_steps
@@ -178,25 +178,38 @@ class Engine:
         (kept while the thread and block counts stay) and the particle pass's (kept while the
         thread count stays); the measured thread rates survive list rebuilds."""
         nt = numba.get_num_threads()
-        if self._cut is None or self._cut.shape[0] != nt + 1:
+        new_threads = self._cut is None or self._cut.shape[0] != nt + 1
+        if new_threads:
             self._rate = np.zeros(nt)
             self._tick = np.zeros(1, np.int64)
             self._clk = np.zeros((2, nt), np.int64)
             self._dmax = np.zeros(nt)
             nunit = self._pweight.shape[0]
             self._ucut = even_cut(nunit, nt)
-            self._pcut = np.minimum(self._ucut * PUNIT, self.state.n)
+            self._pcut = np.empty(nt + 1, np.int64)
+            to_particles(self._ucut, self._pcut, self.state.n)
             self._prate = np.zeros(nt)
             self._ptick = np.zeros(1, np.int64)
             self._pwork = workspace(nt, nunit)
-            self._cut = None
-        if self._cut is None or self._cut[-1] != self.nblock:
+        if new_threads or self._cut[-1] != self.nblock:
             self._cut = even_cut(self.nblock, nt)
             self._work = workspace(nt, self.nblock)
         return (
             self._cut, self._clk, self._weight, self._rate, self._tick, self._work, self._ucut,
             self._pcut, self._pweight, self._prate, self._ptick, self._pwork,
         )  # fmt: skip
+
+    def thread_balance(self) -> dict:
+        """The threads' current cuts (pair blocks, particles) and each thread's measured
+        pair-pass speed relative to the fastest (`balance.py`; all 0 where the CPU has no
+        clock), as plain lists (for the bench's records)."""
+        self._balance_state()
+        top = max(float(self._rate.max()), 1e-300)
+        return {
+            "block_cut": [int(c) for c in self._cut],
+            "particle_cut": [int(c) for c in self._pcut],
+            "thread_speed": [round(float(r) / top, 3) for r in self._rate],
+        }
 
     @property
     def F(self) -> np.ndarray:
