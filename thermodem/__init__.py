@@ -1,3 +1,3 @@
 """thermodem: thermal stress in granular materials, analytical (eq. 14) and DEM."""
 
-__version__ = "0.2.2"
+__version__ = "0.2.3"

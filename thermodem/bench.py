@@ -3,7 +3,10 @@
 The standard state: 5093 glass spheres (R = 0.5 mm, the paper's 20 mm cube at e = 2.0, seed 1),
 compressed with the Dense protocol (mu = 0.01) to p = 1000 kPa, then held in a fixed cell with
 mu = 0.35 and no damping (so thermodem and LAMMPS do the same work). Prepared once and cached as an
-H5MD snapshot. This is a benchmark that prints figures, not a test.
+H5MD snapshot. Beside the engine's multi-thread speed-up each round measures the host's ceiling for
+it (`thermodem.dem.ceiling`: the same pair pass on private copies, nothing shared), so a shortfall
+can be told apart into the host's and the engine's. This is a benchmark that prints figures, not a
+test.
 """
 
 from __future__ import annotations
@@ -117,6 +120,16 @@ def time_engine(state, history, threads: int, steps: int, repeats: int = 3) -> d
     }
 
 
+def host_ceiling(state, history, threads: int):
+    """A `thermodem.dem.ceiling.Ceiling` on the held standard state (mu = 0.35)."""
+    from thermodem.dem.ceiling import Ceiling
+    from thermodem.dem.engine import Damping, Engine
+
+    eng = Engine(state.copy(), history, mu=0.35, damping=Damping("none", 0.0), threads=1)
+    eng.run(50)
+    return Ceiling(eng, threads)
+
+
 def jit_times() -> dict:
     """Import + compile + first call of the engine kernels in a fresh interpreter: cold (empty
     Numba cache) and warm (the cache from ``cache=True``)."""
@@ -211,9 +224,12 @@ def main(
     rounds, the speed-ups medians of the per-round ratios (side by side, same sitting)."""
     import numba
 
+    from thermodem import __version__
+
     state, history = standard_state(log=log)
     threads = threads or sorted({1, numba.config.NUMBA_NUM_THREADS})
-    out: dict = {"n": state.n, "steps": steps, "repeats": repeats, "runs": [], "rounds": []}
+    out: dict = {"thermodem": __version__, "n": state.n, "steps": steps, "repeats": repeats}
+    out.update(runs=[], rounds=[])
     script = None
     if lammps or lammps_dir:
         d = lammps_dir or Path("results") / "bench" / "lammps"
@@ -224,6 +240,7 @@ def main(
     if lammps and script is not None and (shutil.which("lmp") or shutil.which("lmp_serial")):
         configs += [("lammps", 1), ("lammps", 2)]
     last: dict = {}
+    ceiling = host_ceiling(state, history, threads[-1]) if threads[-1] > 1 else None
     for k in range(repeats):
         row = {}
         for code, t in configs:
@@ -231,6 +248,8 @@ def main(
                 r = time_engine(state, history, t, steps, repeats=1)
                 last[t] = r
                 row[f"thermodem_{t}"] = r["wall_s"]
+                if ceiling is not None and t == threads[-1]:  # the host's, beside the engine's
+                    row[f"ceiling_{t}"] = ceiling.ratio()
             else:
                 loop = run_lammps(script, t)
                 if loop is not None:
@@ -245,8 +264,9 @@ def main(
         ]
         log(
             f"round {k + 1}/{repeats}: "
-            + ", ".join(f"{c} {w:.2f} s" for c, w in row.items())
+            + ", ".join(f"{c} {w:.2f} s" for c, w in row.items() if not c.startswith("ceiling"))
             + (f" ({'; '.join(cuts)})" if cuts else "")
+            + (f"; host ceiling {row[f'ceiling_{threads[-1]}']:.2f}x" if ceiling else "")
         )
 
     def median_of(key):
@@ -272,6 +292,21 @@ def main(
         compared.append((f"thermodem_{threads[-1]}", f"thermodem_{threads[0]}"))
         out["speedup_threads"] = ratio(*compared[-1])
         log(f"  {threads[-1]}-thread / {threads[0]}-thread speed-up: {out['speedup_threads']:.2f}x")
+    ckey = f"ceiling_{threads[-1]}"
+    if ceiling is not None and threads[0] == 1:
+        # per round: the engine's speed-up over the host's for nothing shared, then the median
+        eff = [
+            r["thermodem_1"] / r[f"thermodem_{threads[-1]}"] / r[ckey]
+            for r in out["rounds"]
+            if ckey in r
+        ]
+        out["host_ceiling"] = median_of(ckey)
+        out["speedup_over_ceiling"] = statistics.median(eff)
+        log(
+            f"  host ceiling: {threads[-1]} threads each running the whole pair pass on private "
+            f"copies do {out['host_ceiling']:.2f}x the work a second of one (the most any split could "
+            f"reach here); the engine's speed-up is {out['speedup_over_ceiling']:.2f} of it"
+        )
     for ranks in (1, 2):
         wall = median_of(f"lammps_{ranks}")
         if wall is None:
@@ -294,7 +329,8 @@ def main(
         log(f"  LAMMPS 2-rank / 1-rank speed-up: {out['speedup_lammps_ranks']:.2f}x")
     # the fastest round of each configuration: another tenant's load only ever adds time, so on a
     # contended host the minima estimate each code's own speed better than the medians do
-    best = {key: min(r[key] for r in out["rounds"] if key in r) for key in out["rounds"][0]}
+    walls = [key for key in out["rounds"][0] if not key.startswith("ceiling")]
+    best = {key: min(r[key] for r in out["rounds"] if key in r) for key in walls}
     out["fastest"] = {"walls_s": best}
     shown = []
     for num, den in compared:

@@ -496,8 +496,10 @@ def bench(
     ] = 5,
 ) -> None:
     """Benchmark the engine on the standard dense state (5093 spheres at 1000 kPa, mu = 0.35,
-    fixed cell): particle-steps/s on 1 and 2 threads, rebuilds, pairs, JIT time; with --lammps
-    LAMMPS on the same state, every configuration once per round so the ratios are side by side.
+    fixed cell): particle-steps/s on 1 and 2 threads, rebuilds, pairs, JIT time, and the host's
+    ceiling for the 2-thread speed-up (every thread running the whole pair pass on private copies,
+    nothing shared); with --lammps LAMMPS on the same state, every configuration once per round so
+    the ratios are side by side.
     Prints figures (and results/bench/bench.json); it is not a test. The state is prepared once
     and cached in results/bench/."""
     import json
