@@ -1,5 +1,6 @@
 """The host-ceiling probe of `thermodem bench` (`thermodem.dem.ceiling`) times the engine's real
-pair pass: each private copy ends with exactly the engine's forces and torques."""
+pair pass: each private copy sums the engine's forces and torques (to rounding), and the bench
+reports the ceiling beside the speed-up."""
 
 from __future__ import annotations
 
@@ -50,6 +51,8 @@ def test_private_passes_compute_the_engines_forces(dense_frictional, monkeypatch
         )
         np.testing.assert_allclose(ft[t].reshape(-1, 3), eng.ft, rtol=1e-12, atol=0)
     assert nt == 1 or ceiling.ratio(reps=2, pairs=1) > 0.0
+    with pytest.raises(ValueError, match=r"threads = \d+: the probe holds copies"):
+        ceiling.run(nt + 1, 1)
 
 
 def test_bench_quotes_the_ceiling_beside_the_speed_up(monkeypatch):

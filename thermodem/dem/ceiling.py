@@ -69,6 +69,8 @@ class Ceiling:
         (from the cycle counter; without one, every thread gets the wall time)."""
         import numba
 
+        if not 1 <= threads <= self.nt:
+            raise ValueError(f"threads = {threads}: the probe holds copies for 1..{self.nt}")
         old = numba.get_num_threads()
         numba.set_num_threads(threads)
         clk = np.zeros(threads, np.int64)
