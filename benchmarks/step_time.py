@@ -11,7 +11,8 @@ alternate it between two checkouts to compare versions side by side, e.g.::
 
 Prints the version, the microseconds a step on each thread count, and, where the engine has it
 (0.2.2 and later), the threads' final cuts (pair blocks, particles) and their measured relative
-speeds (`Engine.thread_balance`). The standard state is the committed one
+speeds (`Engine.thread_balance`); from 0.2.3 also the host's ceiling for the speed-up measured
+just after (`thermodem.dem.ceiling`), so that samples taken in a slow stretch can be told apart. The standard state is the committed one
 (`results/bench/standard_state.h5`), read from this checkout whatever the working directory.
 """
 
@@ -36,7 +37,8 @@ def main() -> None:
 
     state, history = standard_state(STATE)
     out = [f"thermodem {thermodem.__version__}"]
-    for t in (int(s) for s in args.threads.split(",")):
+    counts = [int(s) for s in args.threads.split(",")]
+    for t in counts:
         eng = Engine(state.copy(), history, mu=0.35, damping=Damping("none", 0.0), threads=t)
         eng.run(50)  # warm-up: kernels from the cache, data in the caches
         t0 = time.perf_counter()
@@ -52,6 +54,13 @@ def main() -> None:
                 + ")"
             )
         out.append(line)
+    if max(counts) > 1:
+        try:  # 0.2.3 and later: the host's ceiling for the speed-up, measured just after
+            from thermodem.dem.ceiling import Ceiling
+        except ImportError:
+            pass
+        else:
+            out.append(f"host ceiling {Ceiling(eng, max(counts)).ratio():.2f}x")
     print("; ".join(out))
 
 
