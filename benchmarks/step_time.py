@@ -12,8 +12,9 @@ alternate it between two checkouts to compare versions side by side, e.g.::
 Prints the version, the microseconds a step on each thread count, and, where the engine has it
 (0.2.2 and later), the threads' final cuts (pair blocks, particles) and their measured relative
 speeds (`Engine.thread_balance`); from 0.2.3 also the host's ceiling for the speed-up measured
-just after (`thermodem.dem.ceiling`), so that samples taken in a slow stretch can be told apart. The standard state is the committed one
-(`results/bench/standard_state.h5`), read from this checkout whatever the working directory.
+just after (`thermodem.dem.ceiling`), so that samples taken in a slow stretch can be told apart.
+The standard state is the committed one (`results/bench/standard_state.h5`), read from this
+checkout whatever the working directory.
 """
 
 from __future__ import annotations
