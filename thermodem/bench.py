@@ -90,15 +90,22 @@ def standard_state(path: Path = STANDARD, log=print):
     return res.state, res.history
 
 
-def time_engine(state, history, threads: int, steps: int, repeats: int = 3) -> dict:
-    """Median wall time of ``steps`` held-state steps (mu = 0.35, no damping) on ``threads``."""
+def held_engine(state, history, threads: int):
+    """An engine on a copy of the standard state as it is timed: held, mu = 0.35, no damping,
+    warmed up by 50 steps (kernels from the cache, data in the caches)."""
     from thermodem.dem.engine import Damping, Engine
 
+    eng = Engine(state.copy(), history, mu=0.35, damping=Damping("none", 0.0), threads=threads)
+    eng.run(50)
+    return eng
+
+
+def time_engine(state, history, threads: int, steps: int, repeats: int = 3) -> dict:
+    """Median wall time of ``steps`` held-state steps (mu = 0.35, no damping) on ``threads``."""
     walls = []
     for _ in range(repeats):
-        st = state.copy()
-        eng = Engine(st, history, mu=0.35, damping=Damping("none", 0.0), threads=threads)
-        eng.run(50)  # warm-up (JIT from cache, caches)
+        eng = held_engine(state, history, threads)
+        st = eng.state
         r0 = eng.rebuilds
         t0 = time.perf_counter()
         eng.run(steps)
@@ -123,11 +130,8 @@ def time_engine(state, history, threads: int, steps: int, repeats: int = 3) -> d
 def host_ceiling(state, history, threads: int):
     """A `thermodem.dem.ceiling.Ceiling` on the held standard state (mu = 0.35)."""
     from thermodem.dem.ceiling import Ceiling
-    from thermodem.dem.engine import Damping, Engine
 
-    eng = Engine(state.copy(), history, mu=0.35, damping=Damping("none", 0.0), threads=1)
-    eng.run(50)
-    return Ceiling(eng, threads)
+    return Ceiling(held_engine(state, history, 1), threads)
 
 
 def jit_times() -> dict:

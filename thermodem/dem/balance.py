@@ -126,15 +126,21 @@ def _best_cut(weight, rate, cut, cum, t_best, arg):
     return t_best[nt, nb]
 
 
+@njit(cache=True, inline="always")
+def _share(weight, cut, t):
+    """The weight of thread t's units under ``cut``."""
+    w = 0.0
+    for b in range(cut[t], cut[t + 1]):
+        w += weight[b]
+    return w
+
+
 @njit(cache=True)
 def predicted(weight, rate, cut):
     """The slowest thread's time under ``cut`` at the given rates."""
     worst = 0.0
     for t in range(rate.shape[0]):
-        w = 0.0
-        for b in range(cut[t], cut[t + 1]):
-            w += weight[b]
-        worst = max(worst, w / rate[t])
+        worst = max(worst, _share(weight, cut, t) / rate[t])
     return worst
 
 
@@ -149,9 +155,7 @@ def rebalance(tick, cut, clk, weight, rate, work):
     nt = rate.shape[0]
     for t in range(nt):
         c = clk[t]
-        w = 0.0
-        for b in range(cut[t], cut[t + 1]):
-            w += weight[b]
+        w = _share(weight, cut, t)
         if c <= 0 or w <= 0.0:
             continue
         r = w / c
