@@ -327,14 +327,22 @@ def validate(
             for p in problems:
                 typer.echo(str(p))
         elif card is not None:
-            typer.echo(
-                f"{path}: ok ({len(card.samples)} sample(s), {len(card.compression.p_T_kPa)} p_T, "
-                f"{len(card.heating.dT_K)} dT, modes {'/'.join(card.heating.modes)})"
-            )
+            typer.echo(f"{path}: ok ({_card_outline(card)})")
             _warn_inertial([(card, str(path))], err=False)
     if n_bad:
         typer.echo(f"{n_bad} of {len(cards)} card(s) invalid", err=True)
         raise typer.Exit(EXIT_PROBLEM)
+
+
+def _card_outline(card) -> str:
+    """'2 sample(s), 1 p_T, 3 dT, modes fix/release, 1 path (40 segments)' of a valid card."""
+    parts = [f"{len(card.samples)} sample(s)", f"{len(card.compression.p_T_kPa)} p_T"]
+    if card.heating is not None:
+        parts.append(f"{len(card.heating.dT_K)} dT, modes {'/'.join(card.heating.modes)}")
+    if card.paths:
+        n = sum(len(p.temperatures()) for p in card.paths)
+        parts.append(f"{len(card.paths)} path(s) ({n} segments)")
+    return ", ".join(parts)
 
 
 @app.command()

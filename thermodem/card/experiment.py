@@ -1,8 +1,10 @@
 """The whole experiment card: every section in one model, and its JSON schema.
 
-``ExperimentCard`` composes the sections (``sample``, ``stages``, ``numerics``) and checks the
-rules that span them (unique sample names, |alpha dT| < 1); ``schema_json`` is the schema
-``thermodem schema`` writes to schemas/experiment.schema.json (sorted keys: byte-stable).
+``ExperimentCard`` composes the sections (``sample``, ``stages``, ``numerics``, ``path``) and
+checks the rules that span them (unique sample and path names, at least one of ``heating`` and
+``paths``, |alpha dT| < 1 for every single change and every temperature of every path);
+``schema_json`` is the schema ``thermodem schema`` writes to schemas/experiment.schema.json
+(sorted keys: byte-stable).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from pydantic import Field, model_validator
 
 from thermodem.card._base import NAME_PATTERN, SafeName, _Card, _FieldError
 from thermodem.card.numerics import NumericsCard, OutputCard
+from thermodem.card.path import PathCard
 from thermodem.card.sample import MaterialCard, SampleCard
 from thermodem.card.stages import CompressionCard, HeatingCard, ReleaseCard
 
@@ -36,7 +39,17 @@ class ExperimentCard(_Card):
         min_length=1, max_length=1000, description="Samples, unique names; at most 1000."
     )
     compression: CompressionCard = Field(description="Isotropic compression (section 3.2).")
-    heating: HeatingCard = Field(description="Temperature changes and modes (section 3.3).")
+    heating: HeatingCard | None = Field(
+        None,
+        description="Single temperature changes from p_T and their modes (section 3.3); "
+        "optional when paths are given (at least one of heating and paths).",
+    )
+    paths: list[PathCard] = Field(
+        default_factory=list,
+        max_length=100,
+        description="Temperature paths (thermal cycles) applied to every p_T state, unique "
+        "names; at most 100.",
+    )
     release: ReleaseCard = Field(default_factory=ReleaseCard, description="Release stage settings.")
     numerics: NumericsCard = Field(default_factory=NumericsCard, description="Numerical settings.")
     output: OutputCard = Field(default_factory=OutputCard, description="Output settings.")
@@ -46,7 +59,8 @@ class ExperimentCard(_Card):
         raw = {
             "samples": [{"name": s.name} for s in self.samples],
             "material": {"alpha_per_K": self.material.alpha_per_K},
-            "heating": {"dT_K": self.heating.dT_K},
+            "heating": {"dT_K": self.heating.dT_K} if self.heating is not None else None,
+            "paths": [p.model_dump(mode="json") for p in self.paths],
         }
         for loc, message in cross_problems(raw):
             raise _FieldError(loc, message)
@@ -96,6 +110,49 @@ def cross_problems(data: Any) -> list[tuple[tuple[str | int, ...], str]]:
                         f"|alpha * dT| = {abs(alpha * t):g} must be < 1 (dT = {t:g} K)",
                     )
                 )
+    paths = data.get("paths")
+    if heating is None and not paths:
+        out.append(
+            (("heating",), "give heating (single changes), paths (temperature paths), or both")
+        )
+    out += _path_problems(paths if isinstance(paths, list) else [], alpha)
+    return out
+
+
+def _path_problems(paths: list[Any], alpha: Any) -> list[tuple[tuple[str | int, ...], str]]:
+    """Unique path names; |alpha T| < 1 at every temperature of every path (raw data)."""
+    out: list[tuple[tuple[str | int, ...], str]] = []
+    seen: dict[str, int] = {}
+    for i, p in enumerate(paths):
+        if not isinstance(p, dict):
+            continue
+        name = p.get("name")
+        if isinstance(name, str) and name in seen:
+            out.append(
+                (("paths", i, "name"), f"path name {name!r} is used by paths[{seen[name]}] too")
+            )
+        elif isinstance(name, str):
+            seen[name] = i
+        if not _number(alpha):
+            continue
+        temps = p.get("temperatures_K")
+        for k, t in enumerate(temps if isinstance(temps, list) else []):
+            if _number(t) and not abs(alpha * t) < 1.0:
+                out.append(
+                    (
+                        ("paths", i, "temperatures_K", k),
+                        f"|alpha * T| = {abs(alpha * t):g} must be < 1 (T = {t:g} K)",
+                    )
+                )
+        cycles = p.get("cycles")
+        a = cycles.get("amplitude_K") if isinstance(cycles, dict) else None
+        if _number(a) and not abs(alpha * a) < 1.0:
+            out.append(
+                (
+                    ("paths", i, "cycles", "amplitude_K"),
+                    f"|alpha * amplitude| = {abs(alpha * a):g} must be < 1 (amplitude = {a:g} K)",
+                )
+            )
     return out
 
 

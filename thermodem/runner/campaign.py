@@ -326,13 +326,26 @@ class _Campaign:
             "share_cores": getattr(self.executor, "share_cores", False) and _ex.is_large(n_est),
         }
         if isinstance(self.executor, _ex._LocalExecutor) and (
-            t.kind in ("approach", "compress") or (t.kind == "heat" and t.mode == "release")
+            t.kind in ("approach", "compress", "segment")
+            or (t.kind == "heat" and t.mode == "release")
         ):
             pl["checkpoint"] = str(folder0 / "tasks" / f"{key}.partial.npz")  # same filesystem
             self.check_checkpoint(Path(pl["checkpoint"]))
         if t.parent is not None:
             pl["state"], pl["history"] = self.parent_input(t.parent, card)
+        if t.kind == "segment":
+            pl.update(path=t.path, T_start_K=t.T_start_K, T_end_K=t.T_end_K)
+            pl["reference"] = self.segment_reference(t)
         return pl
+
+    def segment_reference(self, t: Task) -> tuple[float, float] | None:
+        """(p_T [Pa], V_T [m^3]) of the p_T state a segment's path starts from, from its parent
+        segment's record (None for a first segment: the worker measures them)."""
+        parent = self.nodes[t.parent or ""]
+        if parent.task.kind != "segment":
+            return None
+        rec = parent.record or {}
+        return float(rec["p_T_ref_Pa"]), float(rec["volume_T_m3"])
 
     def check_checkpoint(self, path: Path) -> None:
         """A corrupt checkpoint is removed with a warning: the stage starts afresh."""

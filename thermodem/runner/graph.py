@@ -5,14 +5,19 @@ A card expands into tasks (:func:`plan`):
 * per random sample a chain ``approach -> p_T1 -> p_T2 ...``, each stage continuing from the
   snapshot of the one before (``protocol.compress.approach`` / ``compress_stage``);
 * per lattice sample one independent task per p_T (``protocol.compress.lattice_stage``);
-* per p_T snapshot one heating task per dT x mode (``protocol.heat.heat``).
+* per p_T snapshot one heating task per dT x mode (``protocol.heat.heat``);
+* per p_T snapshot and temperature path a chain of segment tasks (``protocol.path.segment``),
+  each the next's parent: segment k takes the state segment k-1 left from T_{k-1} to T_k.
 
 A task's key is the sha256 of exactly the card fields that determine its result, its parent's key
 and thermodem's major.minor version (:func:`task_key`, :func:`version_tag`); the name of a sample
 is not part of it, nor ``numerics.threads`` (the kernels give the same bits on any thread count),
 nor ``numerics.checkpoint_interval_s`` (a resumed stage gives the same bits). The ``*_spec``
 helpers cut those execution-only fields out of the card. This module computes nothing and touches
-no file.
+no file. A segment's key hashes the path up to that segment (its temperatures T_1..T_k), its
+boundary, application and resolved ramp rate, the release settings (friction included) and, for
+a constant-stress path, the compression servo's settings; not the path's name, and not the
+temperatures after it (so a later change leaves the earlier segments cached).
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ import thermodem
 
 if TYPE_CHECKING:
     from thermodem.card import ExperimentCard, SampleCard
+    from thermodem.card.path import PathCard
 
 
 def version_tag(version: str | None = None) -> str:
@@ -36,7 +42,7 @@ def version_tag(version: str | None = None) -> str:
 
 @dataclass
 class Task:
-    """One unit of work. ``kind``: approach | compress | lattice | heat."""
+    """One unit of work. ``kind``: approach | compress | lattice | heat | segment."""
 
     key: str
     kind: str
@@ -48,6 +54,10 @@ class Task:
     dT_K: float | None = None
     mode: str | None = None
     parent: str | None = None
+    path: str | None = None  # segment: the path's name
+    segment: int | None = None  # segment: its number on the path, 1-based
+    T_start_K: float | None = None  # segment: T_{k-1} - T_0
+    T_end_K: float | None = None  # segment: T_k - T_0
 
     @property
     def writes_snapshot_always(self) -> bool:
@@ -55,7 +65,7 @@ class Task:
         return self.kind != "heat"
 
     def describe(self) -> dict[str, Any]:
-        return {
+        out = {
             "key": self.key,
             "kind": self.kind,
             "label": self.label,
@@ -67,6 +77,10 @@ class Task:
             "parent": self.parent,
             "spec": self.spec,
         }
+        if self.kind == "segment":
+            out.update(path=self.path, segment=self.segment, T_start_K=self.T_start_K)
+            out["T_end_K"] = self.T_end_K
+        return out
 
 
 def task_key(spec: dict[str, Any]) -> str:
@@ -115,7 +129,10 @@ def plan(card: ExperimentCard) -> list[Task]:
             out.append(approach)
             out.extend(stages)
         for st in stages:
-            out.extend(_heat_tasks(card, st))
+            if card.heating is not None:
+                out.extend(_heat_tasks(card, st))
+            for path in card.paths:
+                out.extend(_segment_tasks(card, st, path))
     return out
 
 
@@ -197,6 +214,7 @@ def _compression_chain(
 
 def _heat_tasks(card: ExperimentCard, st: Task) -> list[Task]:
     """One heating task per dT x mode from the compressed state of stage ``st``."""
+    assert card.heating is not None
     release = card.release.model_dump(mode="json")
     out: list[Task] = []
     for dT in card.heating.dT_K:
@@ -231,4 +249,53 @@ def _heat_tasks(card: ExperimentCard, st: Task) -> list[Task]:
                     parent=st.key,
                 )
             )
+    return out
+
+
+def _segment_spec(card: ExperimentCard, path: PathCard) -> dict[str, Any]:
+    """What every segment of ``path`` shares in its key (besides its parent and temperatures)."""
+    spec: dict[str, Any] = {
+        "kind": "segment",
+        "thermodem": version_tag(),
+        "boundary": path.boundary,
+        "application": path.application,
+        "release": card.release.model_dump(mode="json"),  # dynamics and friction of a segment
+        "kinetic_energy_ratio_tolerance": card.compression.kinetic_energy_ratio_tolerance,
+        "kinetic_energy_criterion": card.compression.kinetic_energy_criterion,
+    }
+    if path.application == "ramp":
+        rate = path.ramp_rate(card.material.alpha_per_K, card.compression.max_strain_rate_per_s)
+        spec["ramp_rate_K_per_s"] = rate
+    if path.boundary == "constant_stress":
+        spec["compression"] = _compression_spec(card)  # the servo that holds p_T
+    return spec
+
+
+def _segment_tasks(card: ExperimentCard, st: Task, path: PathCard) -> list[Task]:
+    """The chain of segment tasks of ``path`` from the p_T state of stage ``st``."""
+    shared = _segment_spec(card, path)
+    temps = path.temperatures()
+    where = st.label.removesuffix(" (lattice)")
+    out: list[Task] = []
+    parent = st.key
+    for k, T_end in enumerate(temps):
+        T_start = temps[k - 1] if k else 0.0
+        spec = {**shared, "parent": parent, "temperatures_K": temps[: k + 1]}
+        t = Task(
+            task_key(spec),
+            "segment",
+            f"{where}, path {path.name} {k + 1}/{len(temps)}: {T_start:+g} -> {T_end:+g} K",
+            spec,
+            card.name,
+            st.sample,
+            p_T_kPa=st.p_T_kPa,
+            dT_K=T_end - T_start,
+            parent=parent,
+            path=path.name,
+            segment=k + 1,
+            T_start_K=T_start,
+            T_end_K=T_end,
+        )
+        out.append(t)
+        parent = t.key
     return out

@@ -1,8 +1,9 @@
 """Which task may run next: the status of every task of a run and the queue of ready ones.
 
 A task is *ready* when its parent is done (or it has none). Ready tasks are handed out
-compression first (approach, compress, lattice, then heat) and within a kind in plan order, the
-order of ``plan()``; a heap keeps that in O(log n) per task, and a children index makes a finished
+compression first (approach, compress, lattice), then the segments of temperature paths (a
+path is a chain: its next segment is the longest wait), then heat, and within a kind in plan
+order, the order of ``plan()``; a heap keeps that in O(log n) per task, and a children index makes a finished
 task release exactly its own children, so the cost of scheduling one task does not grow with the
 size of the run. A failed task takes its descendants with it (``skipped``, each with its reason);
 a done task can be *reopened* (its snapshot turned out unreadable) and is then computed again
@@ -24,7 +25,7 @@ WAITING, QUEUED, RUNNING, DONE, FAILED, SKIPPED = (
     "failed",
     "skipped",
 )
-_PRIORITY = {"approach": 0, "compress": 1, "lattice": 2, "heat": 3}
+_PRIORITY = {"approach": 0, "compress": 1, "lattice": 2, "segment": 2, "heat": 3}
 
 
 class TaskQueue:

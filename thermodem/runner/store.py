@@ -321,8 +321,9 @@ def _copy_atomic(src: Path, dst: Path) -> None:
 
 # ---- a task's result: its record and snapshot
 def _record(task: Task, result: dict[str, Any]) -> dict[str, Any]:
-    """The record of a computed task (``tasks/<key>.json``, without its snapshot entry)."""
-    return {
+    """The record of a computed task (``tasks/<key>.json``, without its snapshot entry); a
+    segment's also holds ``volume_T_m3``, the volume of the p_T state its path starts from."""
+    rec = {
         "thermodem": thermodem.__version__,
         "results_format": RESULTS_FORMAT,
         "key": task.key,
@@ -335,6 +336,9 @@ def _record(task: Task, result: dict[str, Any]) -> dict[str, Any]:
         "finished": _now(),
         "snapshot": None,
     }
+    if "volume_T_m3" in result:
+        rec["volume_T_m3"] = result["volume_T_m3"]
+    return rec
 
 
 def _write_result(

@@ -2,7 +2,9 @@
 
 :func:`summary_rows` makes one row per (sample, stage) with a record: every observable (the stress
 tensor spread into ``sigma_xx_kPa`` ...), and for heating rows the eq. (14) prediction from the
-sample's measured p_T, e_T, Z_T beside the DEM's dp. :func:`write_summary` writes the rows as JSON
+sample's measured p_T, e_T, Z_T beside the DEM's dp; segment rows of a temperature path carry
+the path's name, the segment's number and, where the segment ends at T_0, the number of the full
+cycle it completes (``cycle_end``). :func:`write_summary` writes the rows as JSON
 (with units) and CSV (floats as ``repr``: exact round trip), both atomically; the CSV's columns
 start with :data:`_FIRST_COLUMNS`.
 """
@@ -82,11 +84,31 @@ def summary_rows(
                 row["difference_percent"] = (
                     (row["dp_analytical_kPa"] - dp) / dp * 100.0 if dp != 0 else None
                 )
+        if t.kind == "segment":
+            row.update(_segment_columns(card, t, rec))
         row["wall_s"] = rec.get("wall_s")
         row["key"] = t.key
         row["parent"] = t.parent
         rows.append(row)
     return rows
+
+
+def _segment_columns(card: ExperimentCard, t: Task, rec: dict[str, Any]) -> dict[str, Any]:
+    """A segment row's own columns: path, segment, T_start_K / T_end_K, p_T_Pa (the reference
+    of its dp), volume_T_m3 and ``cycle_end``: n when the segment ends the path's n-th return to
+    T_0 (a full cycle), else None."""
+    path = next(p for p in card.paths if p.name == t.path)
+    k = t.segment or 0
+    cycle = path.temperatures()[:k].count(0.0) if t.T_end_K == 0.0 else None
+    return {
+        "path": t.path,
+        "segment": t.segment,
+        "T_start_K": t.T_start_K,
+        "T_end_K": t.T_end_K,
+        "p_T_Pa": rec.get("p_T_ref_Pa"),
+        "volume_T_m3": rec.get("volume_T_m3"),
+        "cycle_end": cycle,
+    }
 
 
 _FIRST_COLUMNS = [
@@ -109,6 +131,11 @@ _FIRST_COLUMNS = [
     "p_analytical_kPa",
     "dp_analytical_kPa",
     "difference_percent",
+    "path",
+    "segment",
+    "T_start_K",
+    "T_end_K",
+    "cycle_end",
 ]
 
 

@@ -1,10 +1,13 @@
 """Task execution inside a worker: one task's payload in, its new state and observables out.
 
 :func:`execute_task` is the one top-level (picklable) function that the local process pool and
-Dask workers call. It runs the task's protocol stage (approach, compression stage, lattice stage
-or heating) on the parent's (state, contact history) carried by the payload, builds the contact
-table written into the snapshot (:func:`_contact_table`) and, for heating, the reference p_T
-measured the way the heated state is measured (:func:`_reference_pressure`), and hands on the
+Dask workers call. It runs the task's protocol stage (approach, compression stage, lattice stage,
+heating or a segment of a temperature path) on the parent's (state, contact history) carried by
+the payload, builds the contact table written into the snapshot (:func:`_contact_table`) and, for
+heating, the reference p_T measured the way the heated state is measured
+(:func:`_reference_pressure`); a path's first segment measures that reference and the volume of
+the p_T state, and every later segment receives both from its parent's record (:func:`_segment`),
+so the whole path is referred to the one p_T state. It hands on the
 stage's history (:func:`_series`: what ``protocol.history`` recorded, as the snapshot's
 ``TimeSeries``). It writes nothing but an optional stage checkpoint: the main process writes
 every result.
@@ -198,7 +201,7 @@ def _execute(payload: dict[str, Any], progress_queue: Any) -> dict[str, Any]:
     card = payload["card"]
     sample = _find_sample(card, payload["sample"])
     kind = payload["kind"]
-    p_ref = None
+    p_ref = volume_T = None
     from thermodem.protocol import compress as cp
 
     ckpt = None
@@ -241,12 +244,15 @@ def _execute(payload: dict[str, Any], progress_queue: Any) -> dict[str, Any]:
             ckpt,
         )
         mu_end = card.release.mu if payload["mode"] == "release" else mu
+    elif kind == "segment":
+        res, p_ref, volume_T = _segment(payload, card, sample, progress, ckpt)
+        mu_end = card.release.mu
     else:  # pragma: no cover - plan() makes only these kinds
         raise ValueError(f"unknown task kind {kind!r}")
     history, contacts = _contact_table(res.state, res.history, mu_end, card)
     if ckpt is not None:
         ckpt.clear()  # the result supersedes it (a loss before the snapshot only costs time)
-    return {
+    out = {
         "key": payload["key"],
         "observables": dict(res.observables),
         "state": res.state,
@@ -259,3 +265,40 @@ def _execute(payload: dict[str, Any], progress_queue: Any) -> dict[str, Any]:
         "host": socket.gethostname(),
         "pid": os.getpid(),
     }
+    if volume_T is not None:
+        out["volume_T_m3"] = volume_T
+    return out
+
+
+def _segment(
+    payload: dict[str, Any], card: ExperimentCard, sample: SampleCard, progress: Any, ckpt: Any
+) -> tuple[Any, float, float]:
+    """Run one segment of a temperature path: (StageResult, p_T [Pa], V_T [m^3]). The reference
+    (p_T, V_T) is the p_T state's: measured here for the first segment (its parent is that
+    state), carried from the parent's record for every later one (``payload["reference"]``)."""
+    from thermodem.protocol.path import segment
+
+    state, history = payload["state"], payload["history"]
+    ref = payload.get("reference")
+    if ref is None:
+        p_ref = _reference_pressure(state, history, card, sample.mu_compression)
+        volume_T = float(state.volume)
+    else:
+        p_ref, volume_T = float(ref[0]), float(ref[1])
+    path = next(p for p in card.paths if p.name == payload["path"])
+    res = segment(
+        state,
+        history,
+        T_start_K=payload["T_start_K"],
+        T_end_K=payload["T_end_K"],
+        path=path,
+        card=card,
+        p_T_measured=p_ref,
+        volume_T=volume_T,
+        mu=card.release.mu,
+        lattice=sample.packing.kind in ("fcc", "sc"),
+        progress=progress,
+        stage=payload["label"],
+        checkpoint=ckpt,
+    )
+    return res, p_ref, volume_T
