@@ -579,7 +579,12 @@ def table(
         ),
     ] = None,
     fig: Annotated[
-        bool, typer.Option("--figure", help="Also write Fig. 1 (fig1.png, fig1.pdf).")
+        bool,
+        typer.Option(
+            "--figure",
+            help="Also write Fig. 1 (fig1.png, fig1.pdf) and, for temperature paths, cycles.png "
+            "and cycles.pdf.",
+        ),
     ] = False,
     pT: Annotated[
         float | None,
@@ -589,9 +594,10 @@ def table(
     """Print the paper's Tables 2-6 from results; write tables.md.
 
     Each cell reads ours | paper (— = not computed yet); several realisations of one cell (other
-    seeds) show their mean and standard deviation. Then every result without a paper cell. A
+    seeds) show their mean and standard deviation. Then every result without a paper cell, and
+    the temperature paths (the value after each full cycle; tables.md also every segment). A
     result meets a paper cell only where its experiment is the paper's (one line says why not).
-    Writes tables.md and one CSV per table.
+    Writes tables.md and one CSV per table (cycles_segments.csv, cycles_after.csv for paths).
 
     Examples:
 
@@ -611,7 +617,7 @@ def table(
     console.print(f"from {src}", markup=False)
     if fig:
         try:
-            paths, _ = report.figure(rows, out, pT)
+            paths = report.every_figure(rows, out, pT)
         except report.NothingToDraw as exc:
             console.print("wrote " + ", ".join(str(p) for p in written), markup=False)
             _fail(f"{exc} (in {src})")
@@ -636,11 +642,13 @@ def plot(
         typer.Option("--pT", metavar="KPA", help="Only this p_T [kPa]. [default: every p_T]"),
     ] = None,
 ) -> None:
-    """Write Figure 1 (fig1.png, fig1.pdf) of any results.
+    """Write Figure 1 (fig1.png, fig1.pdf) and the temperature paths' figure (cycles.png, .pdf).
 
-    The difference in dp between eq. (14) and DEM [%] and p_{T+dT} [kPa] against dT [K], per
-    sample, mode and p_T, the spread over realisations as error bars, beside the paper's values
-    where the experiment is the paper's. Exit 2 when there is nothing to draw.
+    Fig. 1: the difference in dp between eq. (14) and DEM [%] and p_{T+dT} [kPa] against dT
+    [K], per sample, mode and p_T, the spread over realisations as error bars, beside the
+    paper's values where the experiment is the paper's. cycles: p (fixed cell) or eps_v
+    (constant stress) against T along each path, and its value after each full cycle (mean
+    +- sd over realisations). Exit 2 when there is nothing to draw.
 
     Examples:
 
@@ -652,7 +660,7 @@ def plot(
 
     folders, rows, out = _table_inputs(results, out)
     try:
-        paths, _ = report.figure(rows, out, pT)
+        paths = report.every_figure(rows, out, pT)
     except report.NothingToDraw as exc:
         src = ", ".join(str(f) for f in folders) or "no results yet"
         _fail(f"{exc} (in {src})")

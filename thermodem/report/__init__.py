@@ -9,7 +9,10 @@ Split by concept:
 - :mod:`~thermodem.report.tables`: Tables 2-6 (:func:`build_tables`), every other result
   (:func:`other_results`), ``tables.md`` and the CSVs;
 - :mod:`~thermodem.report.figures`: Fig. 1 of any results (:func:`figure`, matplotlib only when
-  drawing; :class:`NothingToDraw` when there is nothing);
+  drawing; :class:`NothingToDraw` when there is nothing; :func:`every_figure`: Fig. 1 and the
+  paths' figure);
+- :mod:`~thermodem.report.cycles` / :mod:`~thermodem.report.cycles_plot`: temperature paths
+  (per-segment tables, the value after each full cycle, the loops figure);
 - :mod:`~thermodem.report.display`: the terminal (:class:`RunDisplay`, :func:`run_summary`,
   :func:`rich_tables`).
 
@@ -21,7 +24,7 @@ theory and the reference tables; rich and matplotlib only inside the functions t
 from __future__ import annotations
 
 from thermodem.report.display import RunDisplay, rich_tables, run_summary
-from thermodem.report.figures import NothingToDraw, figure, figure_data
+from thermodem.report.figures import NothingToDraw, every_figure, figure, figure_data
 from thermodem.report.match import PAPER_ROWS, annotate, paper_name, why_not_paper
 from thermodem.report.rows import load_rows, results_folders
 from thermodem.report.tables import (
@@ -44,6 +47,7 @@ __all__ = [
     "RunDisplay",
     "annotate",
     "build_tables",
+    "every_figure",
     "figure",
     "figure_data",
     "load_rows",

@@ -17,6 +17,7 @@ import threading
 from collections.abc import Mapping
 from typing import Any, Self
 
+from thermodem.report.cycles import path_tables
 from thermodem.report.match import (
     LATTICE_ROWS,
     RANDOM_ROWS,
@@ -61,7 +62,24 @@ def rich_tables(tables: list[PaperTable], rows: list[dict[str, Any]] | None = No
     why = why_not_paper(rows or [])
     if why:
         parts.append(Text(why))
+    paths = path_tables(rows or [])
+    if paths:  # the terminal shows the after-cycle values; tables.md every segment too
+        parts.append(_plain_rich(paths[-1]))
+        parts.append(Text(f"  every segment of {len(paths) - 1} path series: tables.md"))
     return Group(*parts)
+
+
+def _plain_rich(t: Any) -> Any:
+    from rich.table import Table
+    from rich.text import Text
+
+    rt = Table(title=Text(t.title), title_justify="left")
+    for c in t.columns:
+        rt.add_column(Text(c), justify="left" if c in ("card", "sample", "path", "boundary",
+                                                       "value") else "right")  # fmt: skip
+    for row in t.rows:
+        rt.add_row(*(Text(c) for c in row))
+    return rt
 
 
 HEARTBEAT_ENV = "THERMODEM_HEARTBEAT_S"

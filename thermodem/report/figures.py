@@ -13,6 +13,8 @@ states each group's N and number of realisations, the title the material.
 :func:`figure_data` gathers what is drawn (and raises :class:`NothingToDraw` when the results hold
 no heating or cooling at the p_T asked for); :func:`figure` draws it into ``fig1.png`` and
 ``fig1.pdf`` (the PDF without a creation date, so the same results give the same bytes).
+:func:`every_figure` draws Fig. 1 and the figure of temperature paths, whichever the results
+hold (``thermodem plot`` and ``table --figure``).
 matplotlib is imported only here, only when drawing.
 """
 
@@ -283,14 +285,20 @@ def figure(
 
     data = figure_data(rows, p_T)
     fig = _plot(data)
-    out = Path(out)
+    paths = save_figure(fig, Path(out), "fig1")
+    plt.close(fig)
+    return paths, data
+
+
+def save_figure(fig: Any, out: Path, stem: str) -> list[Path]:
+    """``fig`` as ``<out>/<stem>.png`` and ``.pdf``, each written atomically; the PDF without a
+    creation date (the same results give the same bytes)."""
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for ext in ("png", "pdf"):
-        target = out / f"fig1.{ext}"
+        target = out / f"{stem}.{ext}"
         tmp = target.with_name(f".{target.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
         try:
-            # no creation date in the PDF: the same results give the same bytes
             meta = {"CreationDate": None} if ext == "pdf" else {}
             fig.savefig(tmp, format=ext, dpi=150, metadata=meta)
             os.replace(tmp, target)
@@ -298,5 +306,22 @@ def figure(
             with contextlib.suppress(FileNotFoundError):
                 os.unlink(tmp)
         paths.append(target)
-    plt.close(fig)
-    return paths, data
+    return paths
+
+
+def every_figure(rows: list[dict[str, Any]], out: Path, p_T: float | None = None) -> list[Path]:
+    """Every figure the rows can give: Fig. 1 (heating and cooling cases) and ``cycles``
+    (temperature paths, :mod:`thermodem.report.cycles_plot`); raises :class:`NothingToDraw`
+    (nothing written) when they hold neither."""
+    from thermodem.report.cycles_plot import cycles_figure, cycles_figure_data
+
+    has_paths = bool(cycles_figure_data(rows, p_T)["columns"])
+    paths: list[Path] = []
+    try:
+        paths += figure(rows, out, p_T)[0]
+    except NothingToDraw:
+        if not has_paths:
+            raise
+    if has_paths:
+        paths += cycles_figure(rows, out, p_T)[0]
+    return paths

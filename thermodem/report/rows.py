@@ -100,12 +100,13 @@ def index(rows: list[dict[str, Any]], by_group: bool = False) -> dict[tuple, dic
     with the paper; with ``by_group`` every row, keyed by its :func:`group` instead. Several
     realisations of one cell (other seeds: other folders, or samples 'dense.b', ...) -> one row
     holding their mean in ENSEMBLE_COLUMNS, with ``<col>_sd`` (sample standard deviation) and
-    ``n``. Stage kind: "heat" or "state" (the compressed or built sample)."""
+    ``n``. Stage kind: "heat" or "state" (the compressed or built sample); the segments of
+    temperature paths are not indexed here (:mod:`thermodem.report.cycles` groups them)."""
     groups: dict[tuple, list[dict[str, Any]]] = {}
     for r in rows:
         name = group(r) if by_group else r.get("paper_row")
-        if name is None:
-            continue
+        if name is None or r.get("stage") == "segment":
+            continue  # a path's segments: thermodem.report.cycles
         stage = "heat" if r.get("stage") == "heat" else "state"
         key = (name, stage, num(r.get("p_T_target_kPa")), num(r.get("dT_K")), r.get("mode"))
         groups.setdefault(key, []).append(r)

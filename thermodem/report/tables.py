@@ -8,8 +8,9 @@ dp_DEM = p_{T+dT} - p_T measured (Tables 5 and 6); positive means eq. (14) predi
 |dp| than DEM, in heating and cooling alike (:data:`SIGN`). Only results of the paper's experiment
 fill a paper cell (:mod:`thermodem.report.match`); every other result is listed row by row by
 :func:`other_results` (cooling marked as such), with one line saying why samples named after a
-paper row were not compared. :func:`write_tables` writes ``tables.md`` and one long-format CSV per
-paper table.
+paper row were not compared, and temperature paths get their own section
+(:mod:`thermodem.report.cycles`). :func:`write_tables` writes ``tables.md`` and one long-format
+CSV per paper table (and the paths' ``cycles_segments.csv`` / ``cycles_after.csv``).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from typing import Any
 
 from thermodem import theory
 from thermodem._atomic import atomic_write_bytes
+from thermodem.report.cycles import path_csv, path_tables
 from thermodem.report.match import (
     LATTICE_ROWS,
     MODES,
@@ -279,18 +281,27 @@ def tables_markdown(tables: list[PaperTable], rows: list[dict[str, Any]]) -> str
         if why:
             out += [why, ""]
     for t in others:
-        out += [f"### {t.title}", ""]
-        out.append("| " + " | ".join(t.columns) + " |")
-        out.append(
-            "|"
-            + "|".join("---" if c in ("card", "sample", "mode") else "---:" for c in t.columns)
-            + "|"
-        )
-        out += ["| " + " | ".join(_md_escape(c) for c in row) + " |" for row in t.rows]
-        out.append("")
-        if t.note:
-            out += [t.note, ""]
+        out += _plain_markdown(t)
+    paths = path_tables(rows)
+    if paths:
+        out += ["## Temperature paths", ""]
+    for t in paths:
+        out += _plain_markdown(t)
     return "\n".join(out)
+
+
+_LEFT = ("card", "sample", "mode", "path", "boundary", "value", "T [K]")
+
+
+def _plain_markdown(t: PlainTable) -> list[str]:
+    out = [f"### {t.title}", ""]
+    out.append("| " + " | ".join(t.columns) + " |")
+    out.append("|" + "|".join("---" if c in _LEFT else "---:" for c in t.columns) + "|")
+    out += ["| " + " | ".join(_md_escape(c) for c in row) + " |" for row in t.rows]
+    out.append("")
+    if t.note:
+        out += [t.note, ""]
+    return out
 
 
 def tables_csv(t: PaperTable) -> str:
@@ -333,4 +344,7 @@ def write_tables(tables: list[PaperTable], rows: list[dict[str, Any]], out: Path
         p = out / CSV_NAMES[t.name]
         atomic_write_bytes(p, tables_csv(t).encode("utf-8"))
         written.append(p)
+    for name, text in path_csv(rows).items():  # temperature paths, when the results have any
+        atomic_write_bytes(out / name, text.encode("utf-8"))
+        written.append(out / name)
     return written
