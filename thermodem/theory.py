@@ -9,6 +9,11 @@ Notation (the paper's):  M = G/(1-nu) (eq. 12), P = Z_T/(1+e_T) (eq. 13), alpha*
     p_{T+dT} / p_T = alpha*^(1/2) * (1 + x)^(3/2),   x = 2*alpha*dT / s,
 
 which is how ``delta_p`` evaluates the increment without cancellation.
+
+Thermal paths (protocol.path): ``segment_stress`` applies eq. (14) to one segment T_a -> T_b of a
+path from the state the segment starts in (its own p, e, Z, and its radius R_0 (1 + alpha T_a) as
+R_T), cooling included; ``similarity_strain`` is the constant-stress reference: when every length
+grows by (1 + alpha T) the stress of a Hertz packing is unchanged, so eps_v = (1 + alpha T)^3 - 1.
 """
 
 from __future__ import annotations
@@ -42,6 +47,8 @@ __all__ = [
     "p_heated",
     "packing_variable",
     "predict",
+    "segment_stress",
+    "similarity_strain",
     "stress_from_force",
 ]
 
@@ -356,3 +363,41 @@ def dT_for_target(
         _require("alpha", a, ~bad, "alpha = 0: p does not depend on dT")
     with np.errstate(divide="ignore", invalid="ignore"):
         return _out(np.where(u == 0.0, 0.0, u / a))
+
+
+# ---------------------------------------------------------------------------- thermal paths
+def similarity_strain(alpha: ArrayLike, T: ArrayLike) -> np.ndarray | float:
+    """eps_v = V/V_T - 1 = (1 + alpha T)^3 - 1 = 3u + 3u^2 + u^3 (u = alpha T) [-]: the volumetric
+    strain at constant stress when every length grows by (1 + alpha T).
+
+    Exact for a homogeneous Hertz packing of like spheres: overlaps scale with R, so F/R^2 and hence
+    the stress (eq. 4) are unchanged, and the packing stays in equilibrium (the stored tangential
+    forces of a frictional packing do not scale: they are the exception). Evaluated as
+    u (3 + u (3 + u)), free of cancellation for small u."""
+    _, _, u = _check_expansion(alpha, T)
+    return _out(u * (3.0 + u * (3.0 + u)))
+
+
+def segment_stress(
+    p_start: ArrayLike,
+    e_start: ArrayLike,
+    Z_start: ArrayLike,
+    T_start: ArrayLike,
+    T_end: ArrayLike,
+    M: ArrayLike,
+    alpha: ArrayLike,
+) -> HeatedStress:
+    """Eq. (14) for one segment T_start -> T_end [K, both relative to T_0] of a fixed-cell path,
+    from the state the segment starts in: stress ``p_start`` [Pa], void ratio ``e_start`` and
+    coordination ``Z_start`` (P = Z/(1+e), eq. 13), centres fixed.
+
+    The radius at the start is R_0 (1 + alpha T_start) and at the end R_0 (1 + alpha T_end), so
+    relative to the start every radius grows by 1 + alpha' dT with dT = T_end - T_start and
+    alpha' = alpha / (1 + alpha T_start): eq. (14) is evaluated with alpha', which is exact for
+    the radius ratio (a cycle T_0 -> T_0 + A -> T_0 returns the radii to R_0). Cooling is
+    included; where the mean overlap would become <= 0 every contact opens: p = 0 and
+    ``contacts_open`` (``predict``)."""
+    a, ta, _ = _check_expansion(alpha, T_start)
+    _, tb, _ = _check_expansion(alpha, T_end)
+    alpha_seg = a / (1.0 + a * ta)
+    return predict(p_start, tb - ta, M, packing_variable(e_start, Z_start), alpha_seg)

@@ -9,15 +9,28 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
 from thermodem.dem.state import ContactHistory, State
 
+if TYPE_CHECKING:
+    from thermodem.dem.engine import Engine
+
 Progress = Callable[
     [dict[str, Any]], None
 ]  # called with e.g. {"stage": "compress 100 kPa", "p_kPa": 87.1, "e": 0.66, "Z": 5.1, "eta_s": 12}
+
+
+class Drive(Protocol):
+    """Something that drives a stage's time steps while it lasts (a temperature ramp,
+    protocol.path.Ramp): ``advance(eng, n)`` takes the n steps of one check interval in place of
+    ``eng.run(n)``; ``done(eng)`` says whether the driving is over (a stage cannot end before)."""
+
+    def advance(self, eng: Engine, n: int) -> bool: ...
+
+    def done(self, eng: Engine) -> bool: ...
 
 
 @dataclass

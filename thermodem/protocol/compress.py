@@ -20,7 +20,7 @@ import numpy as np
 
 from thermodem.dem.engine import Damping, Engine, EngineError
 from thermodem.dem.state import ContactHistory, State
-from thermodem.protocol.api import Checkpoint, Progress, StageResult
+from thermodem.protocol.api import Checkpoint, Drive, Progress, StageResult
 from thermodem.protocol.history import StageHistory
 
 if TYPE_CHECKING:
@@ -244,6 +244,7 @@ def compress_to(
     speedup: float = 1.0,
     speedup_fraction: float = 0.1,
     speedup_min: float = 1.0,
+    drive: Drive | None = None,
 ) -> tuple[StageResult, Engine]:
     """Servo the cell to the isotropic stress ``p_target`` [Pa] and hold it until equilibrium:
     |p - p_target|/p_target, the unbalanced-force ratio and the kinetic/elastic energy ratio all
@@ -270,7 +271,10 @@ def compress_to(
     that much smaller (with contacts, the same dimensionless path as density scaling
     lambda^2 s: the same inertial number, the same steps per contact period; the time step
     is not enlarged). Damping starts, and lambda is 1 again, when p first reaches
-    ``p_target`` at ``speedup_min``."""
+    ``p_target`` at ``speedup_min``.
+
+    ``drive`` (a temperature ramp, protocol.path.Ramp) takes each interval's steps in place of
+    ``eng.run``; the stage cannot end before ``drive.done``."""
     comp = card.compression
     num = card.numerics
     t0 = time.perf_counter()
@@ -360,6 +364,7 @@ def compress_to(
         good = (
             reached
             and lam == 1.0
+            and (drive is None or drive.done(eng))
             and rel < comp.stress_tolerance * tolerance_factor
             and m["unbalanced_force_ratio"] < comp.unbalanced_force_tolerance * tolerance_factor
             and ke_ratio < comp.kinetic_energy_ratio_tolerance * tolerance_factor
@@ -416,7 +421,10 @@ def compress_to(
         if reached and p > 0.1 * p_target:  # a loaded packing (an undamped gas is not one)
             i_max = max(i_max, inertial_number(rate, diameter, rho_s, p))
         eng.set_strain_rate(-rate)  # positive rate compresses
-        eng.run(n_check)
+        if drive is None:
+            eng.run(n_check)
+        else:
+            drive.advance(eng, n_check)
         if lam > 1.0:
             speedup_steps += n_check
         elif lam < 1.0:
