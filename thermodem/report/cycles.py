@@ -211,6 +211,12 @@ def path_tables(rows: list[dict[str, Any]]) -> list[Any]:
     return out
 
 
+def after_cycle_summary(rows: list[dict[str, Any]]) -> Any:
+    """The after-cycle PlainTable of ``rows`` (None when no path has completed a cycle)."""
+    series = path_series(rows)
+    return after_cycle_table(series) if any(after_cycles(s) for s in series) else None
+
+
 AFTER_COLUMNS = ("card", "sample", "p_T [kPa]", "path", "boundary", "cycle", "value", "n")
 
 

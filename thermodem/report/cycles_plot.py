@@ -17,6 +17,7 @@ that data without matplotlib. matplotlib is imported only when drawing.
 from __future__ import annotations
 
 import math
+import textwrap
 from pathlib import Path
 from typing import Any
 
@@ -68,6 +69,7 @@ def _drawn(s: Series) -> dict[str, Any]:
 
 def _plot(data: dict[str, Any]) -> Any:
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     ncols = len(data["columns"])
     fig, axes = plt.subplots(
@@ -86,6 +88,7 @@ def _plot(data: dict[str, Any]) -> Any:
             n = ", ".join(map(str, d["n_particles"])) or "?"
             name = f"{g} (N = {n}, {d['n']} realisation{'s' if d['n'] != 1 else ''})"
             if d["loop"]:
+                bottom.axhline(d["loop"][0][1], color=c, lw=0.6, ls=":")  # the p_T state
                 top.plot(*zip(*d["loop"], strict=True), color=c, marker="o", ms=3, lw=1.0,
                          label=name)  # fmt: skip
             if d["reference"]:
@@ -99,17 +102,23 @@ def _plot(data: dict[str, Any]) -> Any:
         top.set_title(f"{card}: {path} ({boundary}), p_T = {p_text}", fontsize=8)
         top.set_xlabel("T − T_0 [K]")
         top.set_ylabel(label)
+        last = max((a[0] for g in data["groups"] for a in data["series"].get((col, g), {}).get(
+            "after", [])), default=1)  # fmt: skip
+        bottom.set_xlim(0.5, last + 0.5)
+        bottom.xaxis.set_major_locator(MaxNLocator(integer=True))
         bottom.set_title(f"{path}: after each full cycle (mean ± sd)", fontsize=8)
         bottom.set_xlabel("cycle")
         bottom.set_ylabel(label)
         for ax in (top, bottom):
             ax.grid(alpha=0.3)
         top.legend(fontsize=6, frameon=False)
-    fig.suptitle(
+    title = (
         "Temperature paths: DEM (o, lines) and the analytical reference (x: eq. (14) from "
-        "each segment's start; ε_v: the similarity solution (1 + αT)³ − 1)",
-        fontsize=9,
+        "each segment's start; ε_v: the similarity solution (1 + αT)³ − 1). Bottom: the value "
+        "after each full cycle, the p_T state's value dotted; error bars ± 1 sd over the "
+        "realisations (other seeds)"
     )
+    fig.suptitle(textwrap.fill(title, int(fig.get_figwidth() * 14)), fontsize=9)
     return fig
 
 

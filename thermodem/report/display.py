@@ -17,7 +17,7 @@ import threading
 from collections.abc import Mapping
 from typing import Any, Self
 
-from thermodem.report.cycles import path_tables
+from thermodem.report.cycles import after_cycle_summary
 from thermodem.report.match import (
     LATTICE_ROWS,
     RANDOM_ROWS,
@@ -62,10 +62,10 @@ def rich_tables(tables: list[PaperTable], rows: list[dict[str, Any]] | None = No
     why = why_not_paper(rows or [])
     if why:
         parts.append(Text(why))
-    paths = path_tables(rows or [])
-    if paths:  # the terminal shows the after-cycle values; tables.md every segment too
-        parts.append(_plain_rich(paths[-1]))
-        parts.append(Text(f"  every segment of {len(paths) - 1} path series: tables.md"))
+    after = after_cycle_summary(rows or [])
+    if after is not None:  # the terminal shows the after-cycle values; tables.md every segment
+        parts.append(_plain_rich(after))
+        parts.append(Text("  every segment of every path: tables.md, cycles_segments.csv"))
     return Group(*parts)
 
 
@@ -220,7 +220,7 @@ def run_summary(card: Any, rows: list[dict[str, Any]]) -> Any:
     """The card's results after a run: the compressed states and every heating or cooling case
     with the DEM value and eq. (14) from the measured state; beside them the paper's values
     (Tables 3-6) where the card runs the paper's experiment, otherwise no paper column and one
-    line saying why. ``card``: the `thermodem.card.ExperimentCard` (or its mapping)."""
+    line saying why; for temperature paths, the value after each full cycle. ``card``: the `thermodem.card.ExperimentCard` (or its mapping)."""
     from rich.console import Group
     from rich.text import Text
 
@@ -228,10 +228,17 @@ def run_summary(card: Any, rows: list[dict[str, Any]]) -> Any:
     name = mapping.get("name", "") if mapping else str(card)
     rows = annotate([dict(r) for r in rows], mapping)
     with_paper = any(r.get("paper_row") for r in rows)
-    parts = [_states_table(name, rows, with_paper), _heats_table(name, rows, with_paper)]
+    parts = [_states_table(name, rows, with_paper)]
+    if any(r.get("stage") == "heat" for r in rows) or not any(
+        r.get("stage") == "segment" for r in rows
+    ):
+        parts.append(_heats_table(name, rows, with_paper))
     why = why_not_paper(rows)
     if why:
         parts.append(Text(why))
+    after = after_cycle_summary(rows)
+    if after is not None:  # temperature paths: the value after each full cycle
+        parts.append(_plain_rich(after))
     return Group(*parts)
 
 
