@@ -319,7 +319,7 @@ def test_schema_command_writes_the_schema(tmp_path):
     assert text == schema_json() and text.endswith("}\n")
     schema = json.loads(text)
     assert schema["additionalProperties"] is False
-    assert schema["required"] == ["name", "samples", "compression", "heating"]
+    assert schema["required"] == ["name", "samples", "compression"]  # heating or paths
     assert runner.invoke(app, ["schema", "--out", str(out), "--check"]).exit_code == 0
     out.write_text("{}\n")
     assert runner.invoke(app, ["schema", "--out", str(out), "--check"]).exit_code == 1
