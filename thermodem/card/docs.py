@@ -82,6 +82,8 @@ def _type_name(annotation: Any) -> str:
 def _default(field: FieldInfo) -> str:
     if field.is_required():
         return "required"
+    if field.default_factory is list:
+        return "[] (none)"
     if field.default_factory is not None:
         return "(section defaults)"
     if field.default is None:

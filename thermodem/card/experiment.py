@@ -24,7 +24,8 @@ from thermodem.card.stages import CompressionCard, HeatingCard, ReleaseCard
 
 
 class ExperimentCard(_Card):
-    """A whole experiment: material, samples, compression, heating, release, numerics, output."""
+    """A whole experiment: material, samples, compression, heating and/or temperature paths,
+    release, numerics, output."""
 
     name: SafeName = Field(
         pattern=NAME_PATTERN,
