@@ -15,7 +15,7 @@ import signal
 import time
 
 import pytest
-from runner_cases import numbers, rows_of
+from runner_cases import CARD_RANDOM, numbers, rows_of
 from test_runner import run_until
 from typer.testing import CliRunner
 
@@ -29,20 +29,15 @@ cli = CliRunner()
 # an FCC lattice and a 150-sphere random packing at 10 kPa, three paths of two segments each:
 # a heat/cool cycle (fixed cell), a cooling that opens every contact and then a heating ramp,
 # and a cycle at constant stress
-CARD = """\
-name: paths_small
-samples:
-  - {name: fcc, packing: {kind: fcc, cells: 3, radius_mm: 0.5}, mu_compression: 0.0}
-  - {name: dense, packing: {kind: random, n_particles: 150, seed: 1}, mu_compression: 0.1}
-compression:
-  p_T_kPa: [10]
-  approach_max_strain_rate_per_s: 0.05
-  stress_tolerance: 0.05
-  unbalanced_force_tolerance: 0.02
-  kinetic_energy_ratio_tolerance: 1.0e-3
-  approach_tolerance_factor: 10
-release: {p_rel_change_tolerance: 1.0e-3, unbalanced_force_tolerance: 1.0e-2, window_steps: 500}
-numerics: {density_scaling: 1.0e7}
+CARD = (
+    CARD_RANDOM.replace("name: random_small", "name: paths_small")
+    .replace(
+        "samples:\n",
+        "samples:\n  - {name: fcc, packing: {kind: fcc, cells: 3, radius_mm: 0.5}, "
+        "mu_compression: 0.0}\n",
+    )
+    .replace("heating: {dT_K: [1], modes: [fix, release]}\n", "")
+    + """\
 paths:
   - name: cycle
     cycles: {n: 1, amplitude_K: 30}
@@ -53,6 +48,7 @@ paths:
     temperatures_K: [20, 0]
     boundary: constant_stress
 """
+)
 
 # the columns every segment row carries (cycles-contract.md), besides observables(m)'s
 CONTRACT = {
