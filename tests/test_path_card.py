@@ -125,6 +125,16 @@ def test_alpha_times_amplitude_of_cycles_is_refused_at_the_amplitude():
     assert ("paths[1].cycles.amplitude_K", 10, why) in found
 
 
+def test_a_ramp_without_rate_needs_alpha():
+    text = BASE.replace("alpha_per_K: 9.0e-6", "alpha_per_K: 0.0").replace(
+        "    temperatures_K: [30, 0, 30, 0]", "    temperatures_K: [30, 0, 30, 0]\n"
+        "    application: ramp"
+    )  # fmt: skip
+    ((where, line, why),) = problems(text)
+    assert (where, line) == ("paths[0].ramp_rate_K_per_s", 7) and "needs ramp_rate_K_per_s" in why
+    parse_card(text.replace("application: ramp", "application: ramp\n    ramp_rate_K_per_s: 9"))
+
+
 def test_neither_heating_nor_paths_is_one_clear_problem():
     text = BASE.split("paths:")[0]
     assert problems(text) == [

@@ -136,6 +136,9 @@ def _path_problems(paths: list[Any], alpha: Any) -> list[tuple[tuple[str | int, 
             seen[name] = i
         if not _number(alpha):
             continue
+        if alpha == 0 and p.get("application") == "ramp" and p.get("ramp_rate_K_per_s") is None:
+            why = "a ramp with alpha = 0 needs ramp_rate_K_per_s (the default: cap / alpha)"
+            out.append((("paths", i, "ramp_rate_K_per_s"), why))
         temps = p.get("temperatures_K")
         for k, t in enumerate(temps if isinstance(temps, list) else []):
             if _number(t) and not abs(alpha * t) < 1.0:
