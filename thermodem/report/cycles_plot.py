@@ -69,6 +69,7 @@ def _drawn(s: Series) -> dict[str, Any]:
 
 def _plot(data: dict[str, Any]) -> Any:
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
     from matplotlib.ticker import MaxNLocator
 
     ncols = len(data["columns"])
@@ -76,6 +77,7 @@ def _plot(data: dict[str, Any]) -> Any:
         2, ncols, figsize=(max(3.6 * ncols, 6.0), 7.0), squeeze=False, layout="constrained"
     )
     colour = {g: COLOURS[i % len(COLOURS)] for i, g in enumerate(data["groups"])}
+    labels: dict[str, str] = {}  # group -> legend label (N and realisations)
     for j, col in enumerate(data["columns"]):
         card, path, p_T, boundary = col
         _, label = main_quantity(boundary)
@@ -86,11 +88,10 @@ def _plot(data: dict[str, Any]) -> Any:
                 continue
             c = colour[g]
             n = ", ".join(map(str, d["n_particles"])) or "?"
-            name = f"{g} (N = {n}, {d['n']} realisation{'s' if d['n'] != 1 else ''})"
+            labels.setdefault(g, f"{g} (N = {n}, {d['n']} realisation{'s' * (d['n'] != 1)})")
             if d["loop"]:
                 bottom.axhline(d["loop"][0][1], color=c, lw=0.6, ls=":")  # the p_T state
-                top.plot(*zip(*d["loop"], strict=True), color=c, marker="o", ms=3, lw=1.0,
-                         label=name)  # fmt: skip
+                top.plot(*zip(*d["loop"], strict=True), color=c, marker="o", ms=3, lw=1.0)
             if d["reference"]:
                 top.plot(*zip(*d["reference"], strict=True), color=c, marker="x", ms=5,
                          ls="none")  # fmt: skip
@@ -111,7 +112,11 @@ def _plot(data: dict[str, Any]) -> Any:
         bottom.set_ylabel(label)
         for ax in (top, bottom):
             ax.grid(alpha=0.3)
-        top.legend(fontsize=6, frameon=False)
+    handles = [Line2D([], [], color=colour[g], marker="o", ms=3, label=text)
+               for g, text in labels.items()]  # fmt: skip
+    fig.legend(handles=handles, loc="outside lower center", ncol=min(4, len(handles)) or 1,
+               fontsize=7, frameon=False)  # fmt: skip
+    data["legend"] = [h.get_label() for h in handles]
     title = (
         "Temperature paths: DEM (o, lines) and the analytical reference (x: eq. (14) from "
         "each segment's start; ε_v: the similarity solution (1 + αT)³ − 1). Bottom: the value "
