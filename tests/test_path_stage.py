@@ -263,3 +263,29 @@ def test_segment_refuses_radii_that_vanish():
     bad = _with(card, "material", alpha_per_K=2e-4)
     with pytest.raises(EngineError, match="T_end_K = -10000"):
         run_path(start, bad, path, 100e3, start.state.volume, 0.0, lattice=True)
+
+
+def test_theory_references_of_a_path():
+    """similarity_strain is (1 + alpha T)^3 - 1 (and keeps its digits at tiny alpha T);
+    segment_stress from T = 0 is eq. (14) itself, and its radius ratio is exact: a segment A -> 0
+    applies 1 + alpha' dT = 1 / (1 + alpha A), so the radii are R_T again; from p_A (the same P)
+    the stress comes back to p_T up to eq. (14)'s own approximation (eq. 4 keeps R_T while the
+    radius is R_T alpha*, eq. 11 is re-evaluated at p_A: measured 1.1e-3 here); a cooling past the
+    opening point gives p = 0 and the flag."""
+    a, M, P, p_T = 9e-6, 36.25e9, 8.9, 100e3
+    assert theory.similarity_strain(a, 30.0) == pytest.approx((1 + a * 30) ** 3 - 1, rel=1e-12)
+    assert theory.similarity_strain(a, -30.0) == pytest.approx((1 - a * 30) ** 3 - 1, rel=1e-12)
+    assert theory.similarity_strain(1e-12, 1.0) == pytest.approx(3e-12, rel=1e-11)
+    e, Z = 0.35, P * 1.35
+    direct = theory.predict(p_T, 30.0, M, theory.packing_variable(e, Z), a)
+    seg = theory.segment_stress(p_T, e, Z, 0.0, 30.0, M, a)
+    assert seg.p_Pa == direct.p_Pa
+    A = 30.0
+    assert (1 + a * A) * (1 + a / (1 + a * A) * (0.0 - A)) == pytest.approx(1.0, abs=1e-15)
+    back = theory.segment_stress(float(direct.p_Pa), e, Z, A, 0.0, M, a)
+    assert float(back.p_Pa) == pytest.approx(p_T, rel=2e-3)
+    s = float(theory.mean_overlap(p_T, M, P, 1.0))
+    T_open = -s / (2 * a)  # the mean overlap closes at 2 alpha T = -s
+    assert theory.segment_stress(p_T, e, Z, 0.0, 1.01 * T_open, M, a).contacts_open
+    assert theory.segment_stress(p_T, e, Z, 0.0, 1.01 * T_open, M, a).p_Pa == 0.0
+    assert not theory.segment_stress(p_T, e, Z, 0.0, 0.99 * T_open, M, a).contacts_open
