@@ -148,7 +148,7 @@ def segment(
             eng, st, history, path, card, alpha, T_start_K, T_end, p_T_measured, mu, stage,
             progress, checkpoint,
         )  # fmt: skip
-        criterion = "servo: compression tolerances at p_T"
+        criterion = servo_criterion(card)
     obs = _row(eng, m, start, path, card, alpha, T_start_K, T_end, p_T_measured, volume_T)
     obs.update(steps=steps, converged=converged, criterion=criterion)
     obs["wall_s"] = extra.pop("elapsed", 0.0) + time.perf_counter() - t0
@@ -186,12 +186,24 @@ def _constant_stress(
     else:
         rate = path.ramp_rate(alpha, card.compression.max_strain_rate_per_s)
         drive = Ramp(st.radius0, alpha, T_start, T_end, rate, st.time)
+    t_c = time.perf_counter()
     res, eng = compress_to(
         st, history, p_T, mu, card, card.compression.max_strain_rate_per_s, stage, progress,
         checkpoint=checkpoint, drive=drive,
     )  # fmt: skip
-    extra = {"stage_history": res.extra["stage_history"]}
+    earlier = res.observables["wall_s"] - (time.perf_counter() - t_c)  # of resumed sessions
+    extra = {"stage_history": res.extra["stage_history"], "elapsed": max(earlier, 0.0)}
     return eng, eng.measure(), int(res.observables["steps"]), True, extra
+
+
+def servo_criterion(card: ExperimentCard) -> str:
+    """The constant-stress segment's equilibrium criterion, in words (compress_to's)."""
+    comp = card.compression
+    return (
+        f"|p - p_T|/p_T < {comp.stress_tolerance:g}, ufr < {comp.unbalanced_force_tolerance:g}, "
+        f"{comp.kinetic_energy_criterion} KE/E < {comp.kinetic_energy_ratio_tolerance:g}, "
+        f"{comp.consecutive_checks} checks in a row"
+    )
 
 
 def _lattice(eng: Engine, path, alpha: float, T_start: float, T_end: float) -> Engine:
