@@ -289,3 +289,25 @@ def test_theory_references_of_a_path():
     assert theory.segment_stress(p_T, e, Z, 0.0, 1.01 * T_open, M, a).contacts_open
     assert theory.segment_stress(p_T, e, Z, 0.0, 1.01 * T_open, M, a).p_Pa == 0.0
     assert not theory.segment_stress(p_T, e, Z, 0.0, 0.99 * T_open, M, a).contacts_open
+
+
+def test_a_ramp_takes_its_time_and_ends_on_the_step_radii(random_100kPa):
+    """A +10 K fixed-cell ramp at 400 K/s lasts at least 10/400 s of simulated time (the radii
+    follow T(t), they do not jump), ends with radii equal bit for bit to the step's (and to
+    R_T (1 + 10 alpha)), and relaxes to a converged state in the same cell."""
+    card, res = random_100kPa
+    card = _with(card, "numerics", threads=1)
+    p_T = res.observables["p_kPa"] * 1e3
+    out = {}
+    for application in ("step", "ramp"):
+        path = PathCard(
+            name="r", temperatures_K=[10.0], application=application, ramp_rate_K_per_s=400.0
+        )
+        out[application] = run_path(res, card, path, p_T, res.state.volume, card.release.mu)[0]
+    ramp, step = out["ramp"], out["step"]
+    alpha = card.material.alpha_per_K
+    assert np.array_equal(ramp.state.radius, step.state.radius)
+    assert np.array_equal(ramp.state.radius, res.state.radius0 * (1.0 + alpha * 10.0))
+    assert ramp.state.time - res.state.time >= 10.0 / 400.0
+    assert ramp.observables["converged"] and ramp.observables["eps_v"] == 0.0
+    assert ramp.observables["p_kPa"] == pytest.approx(step.observables["p_kPa"], rel=0.05)

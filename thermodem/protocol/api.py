@@ -1,4 +1,4 @@
-"""The contract between the runner and the protocol stages (implemented in compress.py / heat.py).
+"""The contract between the runner and the protocol stages (compress.py, heat.py, path.py).
 
 Every stage is a pure function of (input state, contact history, card fields) -> StageResult, so the
 runner can key it by a hash of exactly those inputs, snapshot its output, and resume from it.
