@@ -12,6 +12,7 @@ import math
 import numpy as np
 
 from thermodem.dem.state import Material, State
+from thermodem.sizes import Sizes
 
 try:  # numba is optional: the RSA kernel falls back to (slow) pure Python without it
     from numba import njit
@@ -341,6 +342,7 @@ def random_packing(
     radius_spread: float = 0.0,
     material: Material | None = None,
     max_attempts: int | None = None,
+    sizes: Sizes | None = None,
 ) -> State:
     """Random sequential addition of non-overlapping spheres in a periodic cube (section 3.1).
 
@@ -357,6 +359,12 @@ def random_packing(
     are drawn from ``numpy.random.default_rng(seed)``: the same arguments give bitwise the same
     State. The rng stream: radii (only if s > 0), then candidate positions in fixed batches.
 
+    ``sizes`` (a :class:`thermodem.sizes.Sizes`, instead of ``radius_spread``; ``radius`` is then
+    unused) draws the radii from a size distribution by stratified sampling: N radii with
+    ``n_particles``, or N = round(V / ((1 + e) E[v])) with ``box_side`` (e then refers to the
+    actual solid volume). Largest first, RSA reaches e = 2.0 for widths R_max/R_min up to at
+    least 10 (docs/theory.md, measured at N = 5000).
+
     Candidates are drawn only in subcells (edge ~R_min/2) not yet entirely excluded by a single
     placed sphere, which keeps the acceptance rate up near saturation without biasing the RSA
     statistics. RSA saturates near solid fraction 0.384 (e ~ 1.60): monodisperse targets beyond
@@ -372,25 +380,34 @@ def random_packing(
         raise ValueError(f"random_packing: radius_spread must be in [0, 1), got {radius_spread!r}")
     if (n_particles is None) == (box_side is None):
         raise ValueError("random_packing: give exactly one of n_particles and box_side")
+    if sizes is not None and radius_spread != 0.0:
+        raise ValueError("random_packing: give radius_spread or sizes, not both")
     material = material if material is not None else Material()
     rng = np.random.default_rng(seed)
     phi = 1.0 / (1.0 + void_ratio)
-    poly = radius_spread > 0.0
+    poly = radius_spread > 0.0 or (sizes is not None and sizes.r_min < sizes.r_max)
     lo_r, hi_r = radius * (1.0 - radius_spread), radius * (1.0 + radius_spread)
 
     if n_particles is not None:
         if int(n_particles) != n_particles or n_particles < 1:
             raise ValueError(f"random_packing: n_particles must be >= 1, got {n_particles!r}")
         n = int(n_particles)
-        radii = rng.uniform(lo_r, hi_r, size=n) if poly else np.full(n, float(radius))
-        v_solid = float(np.sum(_sphere_volume(radii))) if poly else n * _sphere_volume(radius)
+        if sizes is not None:
+            radii = sizes.sample(rng, n)
+        else:
+            radii = rng.uniform(lo_r, hi_r, size=n) if poly else np.full(n, float(radius))
+        mono = not poly and sizes is None
+        v_solid = n * _sphere_volume(radius) if mono else float(np.sum(_sphere_volume(radii)))
         side = (v_solid * (1.0 + void_ratio)) ** (1.0 / 3.0)
     else:
         side = float(box_side)
         if not (side > 0.0 and math.isfinite(side)):
             raise ValueError(f"random_packing: box_side must be positive, got {box_side!r}")
         target = side**3 * phi  # solid volume to reach
-        if not poly:
+        if sizes is not None:
+            n = round(float(target / sizes.mean_volume()))
+            radii = sizes.sample(rng, n)
+        elif not poly:
             n = round(float(target / _sphere_volume(radius)))
             radii = np.full(n, float(radius))
         else:

@@ -12,10 +12,11 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, model_serializer, model_validator
 
 from thermodem import materials as _materials
 from thermodem.card._base import NAME_PATTERN, SafeName, _Card, _FieldError
+from thermodem.card.sizes import SizeDistribution
 from thermodem.theory import G_MAX_PA, G_MIN_PA
 
 # The largest sample: 4 x 10^6 spheres (an FCC lattice of 100 cells per side); the engine holds
@@ -144,7 +145,10 @@ class LatticePacking(_Card):
 class RandomPacking(_Card):
     """Random sequential addition in a periodic cube to ``initial_void_ratio`` (section 3.1).
 
-    Give exactly one of ``n_particles`` (the box follows from e) and ``box_side_mm`` (N follows)."""
+    Give exactly one of ``n_particles`` (the box follows from e) and ``box_side_mm`` (N follows).
+    The radii: ``radius_mm`` (and ``radius_spread``), or a ``size_distribution``
+    (:mod:`thermodem.card.sizes`), which then sets ``radius_mm`` to its number-mean radius. An
+    absent size_distribution is left out of the dump, so older cards keep their task keys."""
 
     kind: Literal["random"] = Field(description="Random packing.")
     n_particles: int | None = Field(
@@ -186,13 +190,51 @@ class RandomPacking(_Card):
         description="Seed of numpy.random.default_rng for the positions [-], in [0, 2^63 - 1].",
     )
 
+    size_distribution: SizeDistribution | None = Field(
+        None,
+        description="Size distribution {kind: uniform|lognormal|discrete|grading, ..., by: "
+        "number|volume|mass} (docs/theory.md); unset: radius_mm and radius_spread.",
+    )
+
+    @model_serializer(mode="wrap")
+    def _drop_unset_sizes(self, handler: Any) -> dict[str, Any]:
+        out = handler(self)
+        if out.get("size_distribution", 0) is None:
+            del out["size_distribution"]  # older cards' dumps (and task keys) unchanged
+        return out
+
     @model_validator(mode="after")
     def _one_size(self) -> RandomPacking:
         if (self.n_particles is None) == (self.box_side_mm is None):
             both = "both" if self.n_particles is not None else "neither"
             raise ValueError(f"give exactly one of n_particles and box_side_mm ({both} given)")
+        if self.size_distribution is not None:
+            self._mean_from_sizes()
         self._check_reachable()
         return self
+
+    def _mean_from_sizes(self) -> None:
+        """radius_mm := the distribution's number-mean radius (refused if given otherwise)."""
+        if self.radius_spread != 0.0:
+            raise _FieldError(
+                ("radius_spread",), "give radius_spread or size_distribution, not both"
+            )
+        mean_mm = self.sizes.mean * 1e3
+        if "radius_mm" in self.model_fields_set and not math.isclose(
+            self.radius_mm, mean_mm, rel_tol=1e-9
+        ):
+            raise _FieldError(
+                ("radius_mm",),
+                f"radius_mm = {self.radius_mm:g} differs from the size distribution's mean "
+                f"radius {mean_mm:.6g} mm: leave radius_mm out (the distribution sets it)",
+            )
+        self.radius_mm = mean_mm
+
+    @property
+    def sizes(self) -> Any:
+        """The ``thermodem.sizes.Sizes`` of ``size_distribution``, or None."""
+        sd = self.size_distribution
+        return None if sd is None else sd.to_sizes()
 
     def _check_reachable(self) -> None:
         """What random_packing would refuse at once: too few / many spheres, a box below two
@@ -202,6 +244,9 @@ class RandomPacking(_Card):
         v_mean = (
             (4.0 / 3.0) * math.pi * r**3 * (1.0 + self.radius_spread**2)
         )  # E[r^3] of U(R(1 +- s))
+        sizes = self.sizes
+        if sizes is not None:
+            r_max, v_mean = sizes.r_max, sizes.mean_volume()
         e = self.initial_void_ratio
         if self.n_particles is not None:
             n, side, where = (
@@ -224,7 +269,8 @@ class RandomPacking(_Card):
                 f"the box side ({side * 1e3:.4g} mm) is below two diameters (4 R_max = "
                 f"{4e3 * r_max:.4g} mm); the minimum image needs more particles or a looser e",
             )
-        if self.radius_spread == 0.0 and n * v_mean / side**3 > RSA_JAMMING_FRACTION:
+        mono = self.radius_spread == 0.0 and (sizes is None or sizes.width == 1.0)
+        if mono and n * v_mean / side**3 > RSA_JAMMING_FRACTION:
             raise _FieldError(
                 ("initial_void_ratio",),
                 f"e = {e:g} is denser than random sequential addition reaches (solid fraction "
