@@ -114,6 +114,7 @@ def initial_state(sample: SampleCard, card: ExperimentCard) -> State:
             box_side=None if pk.box_side_mm is None else pk.box_side_mm * 1e-3,
             radius_spread=pk.radius_spread,
             material=mat,
+            sizes=pk.sizes,
         )
     st.density_scale = approach_scaling(card)
     return st
