@@ -226,6 +226,27 @@ def predict(
     as_json: Annotated[
         bool, typer.Option("--json", help="Print machine-readable JSON (full precision).")
     ] = False,
+    sizes: Annotated[
+        str | None,
+        typer.Option(
+            "--sizes",
+            metavar="SPEC",
+            help="Size distribution, radii in mm: uniform:RMIN,RMAX | lognormal:MEDIAN,SIGMA | "
+            "discrete:R1=F1,R2=F2,... | grading:D1=P1,... (sieve size mm = percent passing), "
+            "optionally ending @number, @volume or @mass. Prints dp [kPa] of eq. (14) beside "
+            "the generalised prediction (docs/theory.md).",
+        ),
+    ] = None,
+    grading: Annotated[
+        Path | None,
+        typer.Option(
+            "--grading",
+            metavar="FILE.csv",
+            help="Grading curve as CSV: per line 'sieve size [mm], percent passing by mass [%]' "
+            "(from 0 % to 100 %, log-linear between sieves); as --sizes.",
+            show_default=False,
+        ),
+    ] = None,
     from_path: Annotated[
         Path | None,
         typer.Option(
@@ -257,6 +278,7 @@ def predict(
       thermodem predict --packing loose --pT 100 --target 200           # dT for 200 kPa
       thermodem predict --material list
       thermodem predict --from examples/fcc3_100kPa.data --dT 10
+      thermodem predict --packing medium --pT 100 --dT 10 --sizes uniform:0.25,0.75
     """
     from thermodem import predict as pr
 
@@ -265,11 +287,24 @@ def predict(
             out = pr.material_list(as_json)
         elif from_path is not None:
             given = {"--pT": pT, "--packing": packing, "--e": e, "--Z": Z, "--target": target}
+            given |= {"--sizes": sizes, "--grading": grading}
             pr.from_clash(given, delta)
             dTs = _floats(dT, "--dT")
             out = pr.from_packing(
                 from_path, dTs, material, G, nu, alpha, digits=digits, as_json=as_json
             )
+        elif sizes is not None or grading is not None:
+            from thermodem import predict_sizes as ps
+
+            if target is not None or delta:
+                _fail("--sizes/--grading print dp [kPa] forward: drop --target and --delta")
+            p_T = _floats(pT, "--pT") or pr.DEFAULT_P_T_KPA
+            names = [n for n in packing.split(",") if n.strip()] if packing else None
+            out = ps.command(
+                ps.load(sizes, grading), p_T, _floats(dT, "--dT"),
+                pr.material(material, G, nu, alpha), pr.packings(names, e, Z),
+                digits=digits, as_json=as_json,
+            )  # fmt: skip
         else:
             p_T = _floats(pT, "--pT") or pr.DEFAULT_P_T_KPA
             targets = _floats(target, "--target")

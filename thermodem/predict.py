@@ -416,9 +416,37 @@ def from_packing(
     dTs = DEFAULT_DT_K if dT_K is None else dT_K
     src = bd.load(path, material_name, G_GPa, nu, alpha)
     result = bd.error_budget(src.state, dTs, src.material)
+    gen = []
+    if not result.packing.monodisperse:  # the generalised eq. (14) beside the four steps
+        from thermodem import predict_sizes
+
+        gen = predict_sizes.budget_lines(result, src.state.radius)
     if as_json:
-        return Output(_json_text(bd.as_json(src, result)))
-    return Output(bd.render(src, result, digits=3 if digits is None else digits))
+        payload = bd.as_json(src, result)
+        if gen:
+            payload["generalised"] = gen
+        return Output(_json_text(payload))
+    table = bd.render(src, result, digits=3 if digits is None else digits)
+    if not gen:
+        return Output(table)
+    from rich.console import Group
+    from rich.text import Text
+
+    d = 3 if digits is None else digits
+    title = (
+        f"generalised eq. (14) (docs/theory.md, eq. T8; this packing's radii, kappa = "
+        f"{gen[0]['kappa']:.5f}):"
+    )
+    lines = [title] + [
+        f"  dT = {g['dT_K']:g} K: dp = {g['dp_kPa']:.{d}f} kPa"
+        + (
+            ""
+            if g["dp_diff_vs_step4_percent"] is None
+            else f" ({g['dp_diff_vs_step4_percent']:+.3f}% vs 4)"
+        )
+        for g in gen
+    ]
+    return Output(Group(table, Text("\n".join(lines))))
 
 
 class _CallableModule(types.ModuleType):
