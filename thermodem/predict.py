@@ -420,7 +420,7 @@ def from_packing(
     if not result.packing.monodisperse:  # the generalised eq. (14) beside the four steps
         from thermodem import predict_sizes
 
-        gen = predict_sizes.budget_lines(result, src.state.radius)
+        gen = predict_sizes.budget_lines(result, src.state)
     if as_json:
         payload = bd.as_json(src, result)
         if gen:
@@ -430,23 +430,10 @@ def from_packing(
     if not gen:
         return Output(table)
     from rich.console import Group
-    from rich.text import Text
 
-    d = 3 if digits is None else digits
-    title = (
-        f"generalised eq. (14) (docs/theory.md, eq. T8; this packing's radii, kappa = "
-        f"{gen[0]['kappa']:.5f}):"
-    )
-    lines = [title] + [
-        f"  dT = {g['dT_K']:g} K: dp = {g['dp_kPa']:.{d}f} kPa"
-        + (
-            ""
-            if g["dp_diff_vs_step4_percent"] is None
-            else f" ({g['dp_diff_vs_step4_percent']:+.3f}% vs 4)"
-        )
-        for g in gen
-    ]
-    return Output(Group(table, Text("\n".join(lines))))
+    from thermodem import predict_sizes
+
+    return Output(Group(table, predict_sizes.render_budget(gen, 3 if digits is None else digits)))
 
 
 class _CallableModule(types.ModuleType):

@@ -184,26 +184,75 @@ def from_radii(radii: np.ndarray, bins: int = sz.NODES) -> sz.Sizes:
     return sz.Sizes(kind="packing", by="number", radii=rr, number=w / w.sum())
 
 
-def budget_lines(b: Any, radii: np.ndarray) -> list[dict[str, Any]]:
-    """The generalised prediction (strain, pair sharing) from the packing's own p_T, e, Z and
-    radii, per dT of the budget ``b``, with its difference from step 4 (the DEM Fix)."""
+def contact_kappa(state: Any) -> float | None:
+    """kappa of eq. (T7) with the packing's own contacts for the pair weights:
+    mean_c[sqrt(R*_c) S_c^(5/2)] / (4 E[R^3]); None without contacts."""
+    from thermodem.budget import near_pairs
+
+    r = np.asarray(state.radius, dtype=np.float64)
+    pairs = near_pairs(state.x, r, state.box)
+    ri, rj = r[pairs.i], r[pairs.j]
+    s = ri + rj
+    c = pairs.dist < s
+    if not np.any(c):
+        return None
+    g = np.sqrt(ri[c] * rj[c] / s[c]) * s[c] ** 2.5
+    return float(np.mean(g)) / (4.0 * float(np.mean(r**3)))
+
+
+def budget_lines(b: Any, state: Any) -> list[dict[str, Any]]:
+    """The generalised prediction from the packing's own p_T, e, Z and radii, per dT of the
+    budget ``b``: uniform strain with contacts shared as assumed (eq. T3, ``strain``) and as the
+    packing shares them (its contacts' kappa, ``strain_contacts``), and equal overlaps
+    (``equal``); each with its difference from step 4 (the DEM Fix), in percent."""
     pk, m = b.packing, b.material
-    if pk.n_contacts == 0 or pk.e <= 0.0:
+    kc = contact_kappa(state)
+    if pk.n_contacts == 0 or pk.e <= 0.0 or kc is None:
         return []
-    sizes = from_radii(radii)
-    r, n = sizes.nodes()
+    r, n = from_radii(state.radius).nodes()
     P = float(pr.theory.packing_variable(pk.e, pk.Z))
     M = m.G / (1.0 - m.nu)
+    kappa = theory_poly.size_factor(r, n)
     out = []
     for row in b.rows:
-        dp = float(theory_poly.predict_poly(pk.p_T_Pa, row.dT_K, M, P, m.alpha, r, n).dp_Pa)
+        args = (pk.p_T_Pa, row.dT_K, M, P, m.alpha)
+        dp = {
+            "strain": theory_poly.predict_poly(*args, r, n).dp_Pa,
+            "strain_contacts": pr.theory.predict(pk.p_T_Pa, row.dT_K, M, kc * P, m.alpha).dp_Pa,
+            "equal": theory_poly.predict_poly(*args, r, n, overlap="equal").dp_Pa,
+        }
         ref = row.dp_Pa["exact_branches"]
         out.append(
             {
                 "dT_K": row.dT_K,
-                "dp_kPa": dp / 1e3,
-                "dp_diff_vs_step4_percent": None if not ref else 100.0 * (dp - ref) / ref,
-                "kappa": theory_poly.size_factor(r, n),
+                "kappa": kappa,
+                "kappa_contacts": kc,
+                "dp_kPa": {k: float(v) / 1e3 for k, v in dp.items()},
+                "dp_diff_vs_step4_percent": {
+                    k: None if not ref else 100.0 * (float(v) - ref) / ref for k, v in dp.items()
+                },
             }
         )
     return out
+
+
+def render_budget(gen: list[dict[str, Any]], digits: int) -> Any:
+    """The generalised rows of ``predict --from``: dp [kPa] and the difference from step 4."""
+    from rich.table import Table
+    from rich.text import Text
+
+    g0 = gen[0]
+    t = Table(
+        title=f"generalised eq. (14), docs/theory.md: kappa = {g0['kappa']:.5f} (eq. T3), "
+        f"{g0['kappa_contacts']:.5f} (this packing's contacts)"
+    )
+    t.add_column(Text("dT [K]"), justify="right")
+    for name in ("strain", "vs 4", "strain, contacts", "vs 4", "equal", "vs 4"):
+        t.add_column(Text(name), justify="right")
+    for g in gen:
+        cells = []
+        for k in ("strain", "strain_contacts", "equal"):
+            d = g["dp_diff_vs_step4_percent"][k]
+            cells += [f"{g['dp_kPa'][k]:.{digits}f}", "—" if d is None else f"{d:+.3f}%"]
+        t.add_row(f"{g['dT_K']:g}", *cells)
+    return t
