@@ -153,8 +153,9 @@ def _from_cdf(kind: str, by: str, edges: np.ndarray, cdf_by: np.ndarray) -> Size
 
 def _log_edges(lo: float, hi: float, knots: np.ndarray | None = None) -> np.ndarray:
     e = np.exp(np.linspace(math.log(lo), math.log(hi), GRID_CELLS + 1))
-    if knots is not None:
-        e = np.unique(np.concatenate((e, knots)))
+    if knots is not None:  # grid points within 1e-6 (relative) of a knot give way to it
+        near = np.min(np.abs(e[:, None] / knots[None, :] - 1.0), axis=1) < 1e-6
+        e = np.unique(np.concatenate((e[~near], knots)))
     e[0], e[-1] = lo, hi
     return e
 

@@ -62,6 +62,8 @@ class LognormalSizes(_Card):
 
 
 class SizeClass(_Card):
+    """One size of a discrete distribution and its fraction (by the distribution's ``by``)."""
+
     radius_mm: float = Field(**RADIUS_MM, description="Radius [mm].")
     fraction: float = Field(gt=0, le=1, description="Fraction of this size [-], in (0, 1].")
 
@@ -100,6 +102,8 @@ class DiscreteSizes(_Card):
 
 
 class Sieve(_Card):
+    """One sieve of a grading curve: its aperture and the percent of the sample passing it."""
+
     size_mm: float = Field(gt=0, le=2e4, description="Sieve aperture = sphere diameter [mm].")
     passing_percent: float = Field(ge=0, le=100, description="Percent passing [%], 0 to 100.")
 
