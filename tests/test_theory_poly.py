@@ -176,3 +176,34 @@ def test_predict_from_polydisperse_step4_is_the_dem_fix(poly_300):
         assert abs(gen["dp_diff_vs_step4_percent"]["strain"]) < eq14
     res_t = runner.invoke(app, ["predict", "--from", str(h5), "--dT", "10"], env={"COLUMNS": "120"})
     assert res_t.exit_code == 0 and "generalised eq. (14)" in res_t.output
+
+
+# ------------------------------------------------------------------- the run summary's table
+def test_run_summary_shows_the_generalised_prediction():
+    from rich.console import Console
+
+    from thermodem import report
+    from thermodem.report.sizes import generalised_rows
+
+    card = small_card().model_dump(mode="json")
+    pk = card["samples"][0]["packing"]
+    pk.pop("radius_mm")
+    sd = {"kind": "discrete", "sizes": [{"radius_mm": 0.5, "fraction": 1.0}]}
+    pk["size_distribution"] = sd
+    P = float(theory.packing_variable(0.6, 4.5))
+    eq14 = theory.predict(100e3, 10.0, M, P, ALPHA)
+    row = {"sample": "s", "stage": "heat", "mode": "fix", "p_T_target_kPa": 100.0, "dT_K": 10.0,
+           "p_T_Pa": 100e3, "p_T_kPa": 100.0, "e_T": 0.6, "Z_T": 4.5, "dp_kPa": 50.0,
+           "dp_analytical_kPa": eq14.dp_Pa / 1e3}  # fmt: skip
+    (one,) = generalised_rows(card, [row])
+    assert one["dp_generalised_kPa"] == pytest.approx(eq14.dp_Pa / 1e3, rel=1e-12)  # one size
+    pk["size_distribution"] = {"kind": "uniform", "radius_min_mm": 0.25, "radius_max_mm": 0.75}
+    (wide,) = generalised_rows(card, [row])
+    r, n = sizes.uniform(0.25e-3, 0.75e-3).nodes()
+    expect = tp.predict_poly(100e3, 10.0, M, P, ALPHA, r, n).dp_Pa / 1e3
+    assert wide["dp_generalised_kPa"] == pytest.approx(expect, rel=1e-12)
+    assert wide["difference_generalised_percent"] == pytest.approx(100 * (expect / 50 - 1))
+    console = Console(width=160, record=True)
+    console.print(report.run_summary(card, [row]))
+    assert "Δp gen" in console.export_text()
+    assert generalised_rows(small_card().model_dump(mode="json"), [row]) == []

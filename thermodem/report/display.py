@@ -211,6 +211,11 @@ def run_summary(card: Any, rows: list[dict[str, Any]]) -> Any:
     rows = annotate([dict(r) for r in rows], mapping)
     with_paper = any(r.get("paper_row") for r in rows)
     parts = [_states_table(name, rows, with_paper), _heats_table(name, rows, with_paper)]
+    from thermodem.report.sizes import poly_table  # size distributions (issue 24)
+
+    poly = poly_table(mapping, rows)
+    if poly is not None:
+        parts.append(poly)
     why = why_not_paper(rows)
     if why:
         parts.append(Text(why))
