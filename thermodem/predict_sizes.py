@@ -33,6 +33,7 @@ def read_grading(path: str | os.PathLike[str]) -> sz.Sizes:
     except (OSError, UnicodeDecodeError) as exc:
         raise ValueError(f"--grading {p}: cannot read ({exc.__class__.__name__}: {exc})") from None
     d, q = [], []
+    header = True  # the first line with text may be a header
     for i, line in enumerate(lines, 1):
         text = line.split("#", 1)[0].strip()
         if not text:
@@ -41,11 +42,13 @@ def read_grading(path: str | os.PathLike[str]) -> sz.Sizes:
         try:
             a, b = (float(c) for c in cells)
         except ValueError:
-            if not d and i == next(k for k, x in enumerate(lines, 1) if x.strip()):
-                continue  # a header line
+            if header:
+                header = False
+                continue
             raise ValueError(
                 f"--grading {p}:{i}: expected 'size_mm, percent_passing', got {line.strip()!r}"
             ) from None
+        header = False
         d.append(a * 1e-3)
         q.append(b)
     try:
