@@ -54,7 +54,7 @@ class NumericsCard(_Card):
         "rate the inertial number grows as sqrt(s); the default 1e5 with the paper's rates "
         "gives I ~ 5e-3 at the approach's rate cap at 1 kPa, lowered where the gas jams "
         "(approach_max_inertial_number) and in the p_T stages (stage_max_inertial_number); "
-        "README, 'Speed knobs'.",
+        "docs/numerics.md, 'Speed knobs, and what they trade'.",
     )
     approach_density_scaling: float | None = Field(
         None,
@@ -65,7 +65,7 @@ class NumericsCard(_Card):
         "inertial number is high (I ~ 5e-3 at 1 kPa with s = 1e5); every p_T stage after it "
         "runs at its own scaling s (density_scaling, capped by stage_max_inertial_number), its "
         "velocities rescaled by sqrt(s_before / s) (the same path at the new time scale). "
-        "README: 'Density scaling per stage'.",
+        "docs/numerics.md, 'Density scaling per stage'.",
     )
     stage_max_inertial_number: float | None = Field(
         3e-4,
@@ -75,7 +75,7 @@ class NumericsCard(_Card):
         "I at density_scaling would exceed it runs at the density scaling that gives this I "
         "(velocities rescaled, see approach_density_scaling); null = density_scaling for every "
         "stage. Below ~1e-3 is the quasi-static range; the default 3e-4 runs the paper's 10 "
-        "and 100 kPa stages at s = 8.3e3 and 8.3e4 (README).",
+        "and 100 kPa stages at s = 8.3e3 and 8.3e4 (docs/numerics.md).",
     )
     approach_max_inertial_number: float | None = Field(
         3e-4,
@@ -87,7 +87,7 @@ class NumericsCard(_Card):
         "at the approach stress (the same path as density scaling lambda^2 s, where the gas "
         "jams, at no cost in the dilute gas); lambda is 1 again from the first p >= "
         "approach_kPa, when damping starts. null = lambda >= 1 (I ~ 5e-3 at s = 1e5). Applies "
-        "with approach_damping_from: reached (README 'Where the approach jams').",
+        "with approach_damping_from: reached (docs/numerics.md, 'Where the approach jams').",
     )
     strain_rate_multiplier: float = Field(
         1.0,

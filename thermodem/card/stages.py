@@ -93,7 +93,7 @@ class CompressionCard(_Card):
         "lambda times faster with velocities lambda times larger follows the same path in "
         "strain. lambda starts at this value and falls to 1 as the gas's stress rises "
         "(gas_speedup_pressure_fraction); velocities are rescaled with it. Needs local or no "
-        "damping in the approach (README).",
+        "damping in the approach (docs/numerics.md, 'Gas speed-up').",
     )
     gas_speedup_pressure_fraction: float = Field(
         0.1,
@@ -113,7 +113,7 @@ class CompressionCard(_Card):
         description="Compressing from below the target, the servo divides by the stiffness the "
         "packing showed over the last interval, bounded to [floor, 1] x its contact stiffness "
         "[-]. A packing that flows under the servo is far softer than its contacts: at 0.2 the "
-        "paper's Dense sample crept at ~8 % of the rate cap for 280 k steps (README).",
+        "paper's Dense sample crept at ~8 % of the rate cap for 280 k steps (docs/numerics.md, 'Servo').",
     )
     stress_tolerance: float = Field(
         1e-3,
@@ -138,7 +138,7 @@ class CompressionCard(_Card):
         "'translational' (the default) or 'total' (translational + rotational). Spin in the "
         "packing's floppy modes loads no contact, and local damping, which acts through the "
         "torque, hardly removes it: on the paper's Medium approach the 'total' criterion held "
-        "1 kPa for 580 k more steps with e and the unbalanced force unchanged (README).",
+        "1 kPa for 580 k more steps with e and the unbalanced force unchanged (docs/numerics.md, 'Equilibrium').",
     )
     consecutive_checks: int = Field(
         3, ge=1, le=10**6, description="Consecutive passing checks that end a stage [-]."
