@@ -80,3 +80,19 @@ def test_bench_quotes_the_ceiling_beside_the_speed_up(monkeypatch):
     assert set(out["fastest"]["walls_s"]) == {"thermodem_1", "thermodem_2"}
     assert any("host ceiling" in s for s in lines)
     assert out["runs"][0]["pairs"] == out["runs"][1]["pairs"] > 20000  # the 5093-sphere state
+
+
+def test_bench_names_the_host_it_measured_on():
+    """Every timing is quoted with its CPU: bench.json carries the model, its family/model/stepping
+    and the core count, read from the machine itself."""
+    import os
+
+    from thermodem.bench import host_info
+
+    h = host_info()
+    assert h["logical_cores"] == os.cpu_count()
+    assert isinstance(h["cpu"], str) and h["cpu"]
+    if os.path.exists("/proc/cpuinfo"):
+        first = open("/proc/cpuinfo").read().split("\n\n")[0]
+        assert f"model name\t: {h['cpu']}" in first
+        assert h["cpu_family_model_stepping"][0] is not None

@@ -15,6 +15,7 @@ simulation imports it; it imports the engine (bench -> dem), never the other way
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import statistics
@@ -218,6 +219,36 @@ def run_lammps(script: Path, ranks: int) -> float | None:
     return None
 
 
+def host_info() -> dict:
+    """What the figures were measured on: CPU model, logical cores, OS, Python, numpy, Numba."""
+    import platform
+
+    import numba
+    import numpy
+
+    info = {"model name": platform.processor() or platform.machine()}
+    with contextlib.suppress(OSError):  # Linux: the first processor's entries
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if not line.strip():
+                break
+            key, _, value = line.partition(":")
+            info[key.strip()] = value.strip()
+    flags = set(info.get("flags", "").split())
+    return {
+        "cpu": info["model name"],
+        # family 25 model 1 is AMD Zen 3 (Milan): the model name alone may not tell the generation
+        "cpu_family_model_stepping": [info.get(k) for k in ("cpu family", "model", "stepping")],
+        "cache": info.get("cache size"),
+        "simd": [f for f in ("avx512f", "avx2", "fma") if f in flags],
+        "virtualised": "hypervisor" in flags,
+        "logical_cores": os.cpu_count(),
+        "os": platform.platform(),
+        "python": platform.python_version(),
+        "numpy": numpy.__version__,
+        "numba": numba.__version__,
+    }
+
+
 def main(
     steps: int = 10000,
     threads: list[int] | None = None,
@@ -237,6 +268,12 @@ def main(
     state, history = standard_state(log=log)
     threads = threads or sorted({1, numba.config.NUMBA_NUM_THREADS})
     out: dict = {"thermodem": __version__, "n": state.n, "steps": steps, "repeats": repeats}
+    out["host"] = host_info()
+    h = out["host"]
+    log(
+        f"host: {h['cpu']} (family/model/stepping {'/'.join(map(str, h['cpu_family_model_stepping']))}), "
+        f"{h['logical_cores']} logical cores"
+    )
     out.update(runs=[], rounds=[])
     script = None
     if lammps or lammps_dir:
