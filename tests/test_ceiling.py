@@ -93,6 +93,8 @@ def test_bench_names_the_host_it_measured_on():
     assert h["logical_cores"] == os.cpu_count()
     assert isinstance(h["cpu"], str) and h["cpu"]
     if os.path.exists("/proc/cpuinfo"):
-        first = open("/proc/cpuinfo").read().split("\n\n")[0]
+        from pathlib import Path
+
+        first = Path("/proc/cpuinfo").read_text().split("\n\n")[0]
         assert f"model name\t: {h['cpu']}" in first
         assert h["cpu_family_model_stepping"][0] is not None
