@@ -3,7 +3,6 @@ segment tasks' keys following exactly what determines each segment."""
 
 from __future__ import annotations
 
-import glob
 import hashlib
 from pathlib import Path
 
@@ -205,14 +204,17 @@ def test_segment_keys_follow_boundary_application_rate_release_and_not_the_name(
 
 
 def test_existing_cards_keys_are_unchanged():
-    """The committed cards without paths plan exactly the task keys they had before paths
-    existed: the sha256 of their keys (one a line, cards in name order) as on main."""
-    cycles = {"cycles_fixed_cell.yaml", "cycles_constant_stress.yaml"}
-    files = [f for f in sorted(glob.glob(str(ROOT / "experiments" / "*.yaml")))
-             if Path(f).name not in cycles]  # fmt: skip
-    keys = "".join(f"{t.key}\n" for f in files for t in rn.plan(load_card(f)))
-    assert hashlib.sha256(keys.encode()).hexdigest() == MAIN_KEYS
+    """The cards committed before paths existed plan exactly the task keys they had then: the
+    sha256 of their keys (one a line, cards in name order)."""
+    keys = "".join(f"{t.key}\n" for name in BEFORE_PATHS
+                   for t in rn.plan(load_card(ROOT / "experiments" / name)))  # fmt: skip
+    assert hashlib.sha256(keys.encode()).hexdigest() == KEYS_BEFORE_PATHS
 
 
-# sha256 of the task keys of experiments/*.yaml on main before issue 23 (one key a line)
-MAIN_KEYS = "a0d23bf406c8e49ee9622ea59693a97f74181dab861f1e0dfc904d6f2fd4d289"
+# the cards of experiments/ before issue 23, and the sha256 of their task keys then
+BEFORE_PATHS = (
+    "dense_weak_damping.yaml", "quickstart.yaml", "random_fix.yaml", "random_release.yaml",
+    "random_release_ds1e4.yaml", "random_release_fast.yaml", "random_release_seeds.yaml",
+    "random_release_seeds_ds1e4.yaml", "regular_fix.yaml",
+)  # fmt: skip
+KEYS_BEFORE_PATHS = "a0d23bf406c8e49ee9622ea59693a97f74181dab861f1e0dfc904d6f2fd4d289"

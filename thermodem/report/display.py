@@ -233,6 +233,11 @@ def run_summary(card: Any, rows: list[dict[str, Any]]) -> Any:
         r.get("stage") == "segment" for r in rows
     ):
         parts.append(_heats_table(name, rows, with_paper))
+    from thermodem.report.sizes import poly_table  # size distributions (issue 24)
+
+    poly = poly_table(mapping, rows)
+    if poly is not None:
+        parts.append(poly)
     why = why_not_paper(rows)
     if why:
         parts.append(Text(why))
