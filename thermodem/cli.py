@@ -775,9 +775,22 @@ def tradeoff(
     n: Annotated[
         int | None,
         typer.Option(
-            "--n", metavar="N", help="Number of spheres of the sample at every rung of the ladder."
+            "--n",
+            metavar="N",
+            min=2,
+            help="Number of spheres of the sample at every rung of the ladder.",
         ),
     ] = 1000,
+    k: Annotated[
+        int,
+        typer.Option(
+            "--k",
+            metavar="K",
+            min=2,
+            help="Realisations per rung, >= 2: RSA seeds seed, seed+1, ..., seed+K-1 of the "
+            "sample, the same seeds at every rung.",
+        ),
+    ] = 8,
     pT: Annotated[
         float, typer.Option("--pT", metavar="KPA", help="p_T of the comparison [kPa].")
     ] = 100.0,
@@ -786,7 +799,11 @@ def tradeoff(
     ] = 10.0,
     out: Annotated[
         Path,
-        typer.Option("--out", metavar="DIR", help="Output folder (relative: to the current one)."),
+        typer.Option(
+            "--out",
+            metavar="DIR",
+            help="Output folder (relative: to the current one); the runs are cached in DIR/runs/.",
+        ),
     ] = Path("results/tradeoff"),
     sizes: Annotated[
         str | None,
@@ -798,27 +815,98 @@ def tradeoff(
             "ladder; --n is then not used.",
         ),
     ] = None,
+    timestep_factors: Annotated[
+        str | None,
+        typer.Option(
+            "--timestep-factors",
+            metavar="F[,F...]",
+            help="Comma list of time-step factors (e.g. 0.05,0.1,0.2): a ladder of only these "
+            "at the card's other numerics, against the smallest (tradeoff_timestep.*).",
+        ),
+    ] = None,
+    target_error: Annotated[
+        float | None,
+        typer.Option(
+            "--target-error",
+            metavar="X",
+            help="Name the fastest rung whose bias interval lies inside +-X for every quantity "
+            "(X in % of the reference mean; percentage points for the eq. 14 differences) and "
+            "print the card fragment that selects it.",
+        ),
+    ] = None,
+    workers: Annotated[
+        int | None,
+        typer.Option(
+            "--workers",
+            metavar="N",
+            min=1,
+            help="Local worker processes, >= 1. [default: the number of cores]",
+        ),
+    ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            "--scheduler",
+            metavar="ADDRESS",
+            help="Run the tasks on a Dask distributed cluster, e.g. tcp://host:8786.",
+        ),
+    ] = None,
 ) -> None:
-    """Measure the speed/accuracy trade of the numerics.
+    """Measure the speed/accuracy trade of the numerics, over realisations.
 
-    A tool for developers of the method, not for its users. Prepares and heats one random sample at a ladder of numerics (density scaling, time-step
-    factor, strain rate, tolerances) and reports wall time and the errors in e_T, Z_T, Fix and
-    Release dp against the highest-fidelity setting, as a table (tradeoff.md) and a Pareto plot
-    (tradeoff.png). Stresses in kPa, dT in K. Takes tens of minutes.
+    A tool for developers of the method, not for its users. Prepares and heats one random sample
+    (K realisations: RSA seeds) at a ladder of numerics (density scaling, time-step factor,
+    strain rate, tolerances) through the runner (cached in DIR/runs/: a rerun computes only
+    what is new) and reports, per rung, the wall time per realisation and the bias of e_T,
+    Z_T, Fix and Release dp and of the eq. (14) differences against the highest-fidelity
+    setting, with 95 % intervals (paired by seed) and the realisations' scatter: tradeoff.md,
+    tradeoff.json (every realisation's values), tradeoff.png (Pareto plot). Stresses in kPa,
+    dT in K. Takes tens of minutes (docs/tradeoff.md).
 
     Examples:
 
     \b
-      thermodem tradeoff experiments/random_fix.yaml --n 500
+      thermodem tradeoff experiments/random_fix.yaml --n 500 --k 5
+      thermodem tradeoff experiments/random_release.yaml --sample medium --target-error 0.5
+      thermodem tradeoff experiments/random_release.yaml --sample medium --n 5093 \\
+          --timestep-factors 0.05,0.1,0.2
       thermodem tradeoff experiments/random_fix.yaml --sizes 500,1000,2000 --pT 100 --dT 10
     """
-    from thermodem import tradeoff as t
+    from thermodem import report
+    from thermodem.runner import RunnerError
+    from thermodem.tradeoff import TradeoffError, main, sizes_only
 
-    if sizes:
-        n_list = [int(v) for v in _floats(sizes, "--sizes")]
-        t.sizes_only(card, sample, n_list, pT, dT, out, log=typer.echo)
-    else:
-        t.main(card, sample, n, pT, dT, out, log=typer.echo)
+    if sizes and timestep_factors:
+        _fail("give --sizes or --timestep-factors, not both")
+    if target_error is not None and not target_error > 0:
+        _fail(f"--target-error {target_error:g} must be > 0 (percent)")
+    factors = _floats(timestep_factors, "--timestep-factors")
+    if factors is not None and (len(factors) < 2 or not all(0 < f <= 1 for f in factors)):
+        _fail("--timestep-factors: give at least two factors, each in (0, 1]")
+    n_list = [int(v) for v in _floats(sizes, "--sizes")] if sizes else None
+    if n_list is not None and (len(n_list) < 2 or min(n_list) < 2):
+        _fail("--sizes: give at least two sizes, each >= 2")
+    _load_cards([card])  # every problem of the card, exit 2
+    display = report.RunDisplay(_console())
+    lines: list[str] = []  # printed once the live display is gone
+    runs = {"k": k, "workers": workers, "scheduler": scheduler, "event": display.event}
+    try:
+        with display:
+            if n_list:
+                sizes_only(card, sample, n_list, pT, dT, out, log=lines.append, **runs)
+            else:
+                main(card, sample, n, pT, dT, out, timestep_factors=factors,
+                     target_error=target_error, log=lines.append, **runs)  # fmt: skip
+    except (ValueError, RunnerError) as exc:  # a sample not in the card, a folder not usable
+        _fail(str(exc))
+    except TradeoffError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        raise typer.Exit(1) from None
+    except KeyboardInterrupt:
+        typer.echo("interrupted: finished tasks are kept in --out's runs/; run again to resume",
+                   err=True)  # fmt: skip
+        raise typer.Exit(130) from None
+    typer.echo("\n".join(lines))
 
 
 @app.command("ls")
