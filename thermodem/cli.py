@@ -777,7 +777,6 @@ def tradeoff(
         typer.Option(
             "--n",
             metavar="N",
-            min=2,
             help="Number of spheres of the sample at every rung of the ladder.",
         ),
     ] = 1000,

@@ -113,6 +113,8 @@ def rung_card(
 ) -> ExperimentCard:
     """One card for one rung: the sample once per seed (named ``<sample>.s<seed>``), one p_T, one
     dT, Fix and Release, the rung's numerics and tolerances, one thread per task."""
+    from pydantic import ValidationError
+
     from thermodem.card import ExperimentCard
 
     data = card.model_dump(mode="json")
@@ -131,7 +133,12 @@ def rung_card(
     data["heating"] = {**data["heating"], "dT_K": [dT], "modes": ["fix", "release"]}
     data["numerics"] = {**data["numerics"], **rung.numerics, "threads": 1, "preset": None}
     data["output"] = {"directory": "", "snapshots": "none"}  # compression states are kept anyway
-    return ExperimentCard.model_validate(data)
+    try:
+        return ExperimentCard.model_validate(data)
+    except ValidationError as exc:  # e.g. an N out of range: the first problem, in one line
+        err = exc.errors()[0]
+        where = ".".join(str(p) for p in err["loc"] if not isinstance(p, int) and p != "random")
+        raise ValueError(f"rung {rung.label!r}: {where}: {err['msg']}") from None
 
 
 def condition_folder(
