@@ -80,6 +80,7 @@ def test_the_intervals_are_the_hand_computation_on_the_recorded_values(ladder):
             ((mean - half) * scale, (mean + half) * scale), rel=1e-6, abs=1e-9
         )
         assert iv["contains_zero"] == (iv["lo"] <= 0 <= iv["hi"])
+        assert rung["stats"][q.key]["correlation"] == pytest.approx(np.corrcoef(x, y)[0, 1])
         sd_x = float(np.std(x, ddof=1))
         assert rung["stats"][q.key]["sd_scaled"] == pytest.approx(sd_x * scale)
     # the quantities are what the runs measured: a packing near e ~ 0.6, Fix dp > 0

@@ -18,6 +18,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from thermodem.tradeoff import stats
 from thermodem.tradeoff.ladder import TOLERANCES, Rung
 
@@ -63,8 +65,12 @@ def quantity_stats(
     scale = 100.0 / abs(ref_mean) if q.relative else 1.0
     if q.relative:
         iv = stats.relative(iv, ref_mean)
+    corr = None
+    if design == "paired" and np.std(x) > 0 and np.std(y) > 0:
+        corr = float(np.corrcoef(x, y)[0, 1])  # var(d) = var x + var y - 2 r sd x sd y
     return {
         "mean": mean,
+        "correlation": corr,
         "sd": sd,
         "sd_scaled": sd * scale,  # in the bias's unit
         "reference_mean": ref_mean,
