@@ -158,8 +158,8 @@ def test_cli_refuses_bad_input_with_exit_2(ladder):
 
 def test_sizes_ladder_welch_against_the_largest_n(ladder, tmp_path):
     card, _out, _data = ladder
-    rows = sizes_only(card, None, [150, 80], 100.0, 10.0, tmp_path, k=3, workers=2,
-                      log=lambda s: None)  # fmt: skip
+    rows = sizes_only(card, None, [150, 80], 100.0, 10.0, tmp_path, k=3, target_error=1000,
+                      workers=2, log=lambda s: None)  # fmt: skip
     data = json.loads((tmp_path / "tradeoff_sizes.json").read_text())
     assert data["design"] == "welch" and data["sizes"] == [80, 150]
     assert [r["n_particles"] for r in rows] == [80, 150]
@@ -175,3 +175,7 @@ def test_sizes_ladder_welch_against_the_largest_n(ladder, tmp_path):
     assert 2 <= iv["dof"] <= 4  # between min(n) - 1 and n1 + n2 - 2
     md = (tmp_path / "tradeoff_sizes.md").read_text()
     assert "| N = 150 (reference) | 3 |" in md and "Welch" in md
+    assert "the fastest N whose intervals all lie inside it is 'N = 80'" in md
+    assert "n_particles: 80" in md
+    assert data["target_error"]["chosen"] == "N = 80"
+    assert data["target_error"]["smallest_target"] == pytest.approx(small["worst"])

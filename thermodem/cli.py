@@ -830,7 +830,7 @@ def tradeoff(
             metavar="X",
             help="Name the fastest rung whose bias interval lies inside +-X for every quantity "
             "(X in % of the reference mean; percentage points for the eq. 14 differences) and "
-            "print the card fragment that selects it.",
+            "print the card fragment that selects it (with --sizes: the fastest N).",
         ),
     ] = None,
     workers: Annotated[
@@ -892,7 +892,8 @@ def tradeoff(
     try:
         with display:
             if n_list:
-                sizes_only(card, sample, n_list, pT, dT, out, log=lines.append, **runs)
+                sizes_only(card, sample, n_list, pT, dT, out, target_error=target_error,
+                           log=lines.append, **runs)  # fmt: skip
             else:
                 main(card, sample, n, pT, dT, out, timestep_factors=factors,
                      target_error=target_error, log=lines.append, **runs)  # fmt: skip

@@ -107,32 +107,41 @@ def _meta(card_path: Path, sample: Any, n: int | None, p_T_kPa: float, dT: float
     }  # fmt: skip
 
 
-def _target_lines(rungs: list[dict[str, Any]], target: float, compression: dict) -> list[str]:
-    """What --target-error found, as lines for the log and tradeoff.md."""
-    sel = select(rungs, target)
+def _target_lines(
+    rungs: list[dict[str, Any]], target: float, compression: dict | None, reference: int = 0
+) -> tuple[list[str], dict[str, Any]]:
+    """What --target-error found: lines for the log and the .md, and a dict for the .json.
+    ``compression``: the card's tolerances (numerics ladder), None for the sample-size ladder."""
+    sel = select(rungs, target, reference)
+    found = {"target": target, "chosen": sel.chosen["label"] if sel.chosen else None,
+             "smallest_target": sel.best_worst, "smallest_target_rung": sel.best_label}  # fmt: skip
+    what = "rung" if compression is not None else "N"
     if sel.chosen is None:
         if sel.best_worst is None:
-            return [f"Target ±{target:g}: no rung but the reference completed."]
+            return [f"Target ±{target:g}: no {what} but the reference completed."], found
         return [
             (
-                f"Target ±{target:g} (% / pp): no rung's intervals all lie inside it. The "
-                f"smallest target any rung meets is ±{sel.best_worst:.2f} ({sel.best_label}); "
+                f"Target ±{target:g} (% / pp): no {what}'s intervals all lie inside it. The "
+                f"smallest target any {what} meets is ±{sel.best_worst:.2f} ({sel.best_label}); "
                 "only the reference itself meets a smaller one."
             )
-        ]
+        ], found
     r = sel.chosen
-    return [
+    lines = [
         (
-            f"Target ±{target:g} (% / pp): the fastest rung whose intervals all lie inside it "
+            f"Target ±{target:g} (% / pp): the fastest {what} whose intervals all lie inside it "
             f"is '{r['label']}' ({r['wall']['mean_s']:.1f} s per realisation, "
             f"{r['speedup']:.1f}× faster than the reference; its largest |bound| "
             f"{r['worst']:.2f}). In a card:"
         ),
         "",
         "```yaml",
-        fragment(r, compression),
+        fragment(r, compression)
+        if compression is not None
+        else f"samples: [{{packing: {{n_particles: {r['n_particles']}}}}}]  # each sample",
         "```",
     ]
+    return lines, found
 
 
 def main(
@@ -176,13 +185,13 @@ def main(
         f"{sample.packing.seed} to {sample.packing.seed + k - 1}), against the first rung."
     )
     md = [head, "", *report.table(rows, 0), "", report.legend("paired")]
-    comp = card.compression.model_dump()
-    if target_error is not None:
-        md += ["", *_target_lines(rows, target_error, comp)]
-    out.mkdir(parents=True, exist_ok=True)
     meta = _meta(card_path, sample, n_particles, p_T_kPa, dT, k, "paired")
     if target_error is not None:
-        meta["target_error"] = target_error
+        lines, meta["target_error"] = _target_lines(
+            rows, target_error, card.compression.model_dump()
+        )
+        md += ["", *lines]
+    out.mkdir(parents=True, exist_ok=True)
     report.write_json(out / f"{stem}.json", meta, rows)
     (out / f"{stem}.md").write_text("\n".join(md) + "\n", encoding="utf-8")
     report.pareto(rows, 0, out / f"{stem}.png", f"{sample.name}, {n_text}, k = {k}")
@@ -199,13 +208,15 @@ def sizes_only(
     dT: float,
     out: Path,
     k: int = DEFAULT_K,
+    target_error: float | None = None,
     workers: int | None = None,
     scheduler: str | None = None,
     event: Any = None,
     log: Any = print,
 ) -> list[dict[str, Any]]:
     """The sample-size ladder (the card's numerics at each N) over k realisations, each N against
-    the largest (Welch: another N is another packing), to ``out/tradeoff_sizes.{md,json,png}``."""
+    the largest (Welch: another N is another packing), to ``out/tradeoff_sizes.{md,json,png}``;
+    ``target_error``: the smallest-cost N within it of the largest."""
     from thermodem.tradeoff import ladder as ld
     from thermodem.tradeoff import report
     from thermodem.tradeoff.analysis import analyse
@@ -227,9 +238,12 @@ def sizes_only(
         "",
         report.legend("welch"),
     ]
-    out.mkdir(parents=True, exist_ok=True)
     meta = _meta(card_path, sample, None, p_T_kPa, dT, k, "welch")
     meta["sizes"] = [n for n, _ in rungs]
+    if target_error is not None:
+        lines, meta["target_error"] = _target_lines(rows, target_error, None, ref)
+        md += ["", *lines]
+    out.mkdir(parents=True, exist_ok=True)
     report.write_json(out / "tradeoff_sizes.json", meta, rows)
     (out / "tradeoff_sizes.md").write_text("\n".join(md) + "\n", encoding="utf-8")
     report.pareto(rows, ref, out / "tradeoff_sizes.png", f"{sample.name}, sample size, k = {k}")
