@@ -164,6 +164,7 @@ def main(
     rung the reference) over k realisations, paired by seed, written to
     ``out/tradeoff.{md,json,png}`` (``tradeoff_timestep.*`` for a time-step ladder); the runs
     are cached in ``out/runs/``. Returns the analysed rungs."""
+    from thermodem.runner import atomic_write_text
     from thermodem.tradeoff import ladder as ld
     from thermodem.tradeoff import report
     from thermodem.tradeoff.analysis import analyse
@@ -179,13 +180,14 @@ def main(
     analyse(rows, 0, "paired")
     stem = "tradeoff" if timestep_factors is None else "tradeoff_timestep"
     n_text = f"N = {n_particles}" if n_particles else "the card's N"
+    meta = _meta(card_path, sample, n_particles, p_T_kPa, dT, k, "paired")
     head = (
         f"Speed against accuracy: {card_path}, sample {sample.name} ({n_text}), p_T "
         f"{p_T_kPa:g} kPa, dT {dT:g} K, k = {k} realisations per rung (seeds "
-        f"{sample.packing.seed} to {sample.packing.seed + k - 1}), against the first rung."
+        f"{sample.packing.seed} to {sample.packing.seed + k - 1}), against the first rung "
+        f"(thermodem {meta['thermodem']})."
     )
     md = [head, "", *report.table(rows, 0), "", report.legend("paired")]
-    meta = _meta(card_path, sample, n_particles, p_T_kPa, dT, k, "paired")
     if target_error is not None:
         lines, meta["target_error"] = _target_lines(
             rows, target_error, card.compression.model_dump()
@@ -193,7 +195,7 @@ def main(
         md += ["", *lines]
     out.mkdir(parents=True, exist_ok=True)
     report.write_json(out / f"{stem}.json", meta, rows)
-    (out / f"{stem}.md").write_text("\n".join(md) + "\n", encoding="utf-8")
+    atomic_write_text(out / f"{stem}.md", "\n".join(md) + "\n")
     report.pareto(rows, 0, out / f"{stem}.png", f"{sample.name}, {n_text}, k = {k}")
     log("\n".join(md))
     log(f"wrote {out / (stem + '.md')}, {out / (stem + '.json')}, {out / (stem + '.png')}")
@@ -217,6 +219,7 @@ def sizes_only(
     """The sample-size ladder (the card's numerics at each N) over k realisations, each N against
     the largest (Welch: another N is another packing), to ``out/tradeoff_sizes.{md,json,png}``;
     ``target_error``: the smallest-cost N within it of the largest."""
+    from thermodem.runner import atomic_write_text
     from thermodem.tradeoff import ladder as ld
     from thermodem.tradeoff import report
     from thermodem.tradeoff.analysis import analyse
@@ -245,7 +248,7 @@ def sizes_only(
         md += ["", *lines]
     out.mkdir(parents=True, exist_ok=True)
     report.write_json(out / "tradeoff_sizes.json", meta, rows)
-    (out / "tradeoff_sizes.md").write_text("\n".join(md) + "\n", encoding="utf-8")
+    atomic_write_text(out / "tradeoff_sizes.md", "\n".join(md) + "\n")
     report.pareto(rows, ref, out / "tradeoff_sizes.png", f"{sample.name}, sample size, k = {k}")
     log("\n".join(md))
     return rows
