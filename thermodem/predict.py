@@ -416,9 +416,24 @@ def from_packing(
     dTs = DEFAULT_DT_K if dT_K is None else dT_K
     src = bd.load(path, material_name, G_GPa, nu, alpha)
     result = bd.error_budget(src.state, dTs, src.material)
+    gen = []
+    if not result.packing.monodisperse:  # the generalised eq. (14) beside the four steps
+        from thermodem import predict_sizes
+
+        gen = predict_sizes.budget_lines(result, src.state)
     if as_json:
-        return Output(_json_text(bd.as_json(src, result)))
-    return Output(bd.render(src, result, digits=3 if digits is None else digits))
+        payload = bd.as_json(src, result)
+        if gen:
+            payload["generalised"] = gen
+        return Output(_json_text(payload))
+    table = bd.render(src, result, digits=3 if digits is None else digits)
+    if not gen:
+        return Output(table)
+    from rich.console import Group
+
+    from thermodem import predict_sizes
+
+    return Output(Group(table, predict_sizes.render_budget(gen, 3 if digits is None else digits)))
 
 
 class _CallableModule(types.ModuleType):
