@@ -138,6 +138,27 @@ def _main(
     """Thermally induced stress in granular materials (analytical eq. 14 and DEM)."""
 
 
+# Options shared by the commands that run tasks (run, tradeoff)
+WorkersOption = Annotated[
+    int | None,
+    typer.Option(
+        "--workers",
+        metavar="N",
+        min=1,
+        help="Local worker processes, >= 1. [default: the number of cores]",
+    ),
+]
+SchedulerOption = Annotated[
+    str | None,
+    typer.Option(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="Run the tasks on a Dask distributed cluster, e.g. tcp://host:8786 "
+        "(pip install 'thermodem[cluster]').",
+    ),
+]
+
+
 @app.command()
 def predict(
     pT: Annotated[
@@ -494,24 +515,8 @@ def run(
             show_default=False,
         ),
     ] = None,
-    workers: Annotated[
-        int | None,
-        typer.Option(
-            "--workers",
-            metavar="N",
-            min=1,
-            help="Local worker processes, >= 1. [default: the number of cores]",
-        ),
-    ] = None,
-    scheduler: Annotated[
-        str | None,
-        typer.Option(
-            "--scheduler",
-            metavar="ADDRESS",
-            help="Run the tasks on a Dask distributed cluster, e.g. tcp://host:8786 "
-            "(pip install 'thermodem[cluster]').",
-        ),
-    ] = None,
+    workers: WorkersOption = None,
+    scheduler: SchedulerOption = None,
     heartbeat: Annotated[
         float | None,
         typer.Option(
@@ -884,23 +889,8 @@ def tradeoff(
             "print the card fragment that selects it (with --sizes: the fastest N).",
         ),
     ] = None,
-    workers: Annotated[
-        int | None,
-        typer.Option(
-            "--workers",
-            metavar="N",
-            min=1,
-            help="Local worker processes, >= 1. [default: the number of cores]",
-        ),
-    ] = None,
-    scheduler: Annotated[
-        str | None,
-        typer.Option(
-            "--scheduler",
-            metavar="ADDRESS",
-            help="Run the tasks on a Dask distributed cluster, e.g. tcp://host:8786.",
-        ),
-    ] = None,
+    workers: WorkersOption = None,
+    scheduler: SchedulerOption = None,
 ) -> None:
     """Measure the speed/accuracy trade of the numerics, over realisations.
 
