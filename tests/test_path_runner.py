@@ -195,6 +195,8 @@ def test_table_and_plot_report_the_paths(done, tmp_path):
     md = (tmp_path / "tables.md").read_text()
     assert "## Temperature paths" in md and "path cool (fixed_cell, ramp" in md
     assert "p [kPa] = " in md and "ε_v = " in md
+    # its FCC's p_T state fills a cell of Table 3 (Delta T = 0): the paper tables are written
+    assert "## Table 3." in md and (tmp_path / "table3_dem_p_kPa.csv").is_file()
     with open(tmp_path / "cycles_after.csv", newline="") as fh:
         after = list(csv.DictReader(fh))
     rows = segment_rows(folder)
@@ -227,5 +229,9 @@ def test_realisations_are_averaged_per_segment():
     assert m.segments[1].sd["p_kPa"] == pytest.approx(2.0)
     assert m.segments[0].converged == 3 and m.segments[1].converged == 0
     assert series["c/x"].n == 1 and series["c/x"].segments[0].sd["p_kPa"] is None
+    # paths that fill no cell of the paper's Tables 3-6: no paper table (five empty ones before)
+    assert report.build_tables(rows) == []
+    assert "## Table" not in report.tables_markdown([], rows)
+    assert len(report.build_tables(rows[:0])) == 5  # no results at all: the tables, all "—"
     (after,) = [t for t in report.cycles.path_tables(rows) if "after each full cycle" in t.title]
     assert ("c", "c/m", "—", "p", "fixed_cell", "1", "p [kPa] = 105.000 ± 2.000", "3") in after.rows

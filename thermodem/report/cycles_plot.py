@@ -114,7 +114,11 @@ def _plot(data: dict[str, Any]) -> Any:
             ax.grid(alpha=0.3)
     handles = [Line2D([], [], color=colour[g], marker="o", ms=3, label=text)
                for g, text in labels.items()]  # fmt: skip
-    fig.legend(handles=handles, loc="outside lower center", ncol=min(4, len(handles)) or 1,
+    # as many columns as fit the figure's width (about 18 characters an inch at 7 pt, plus the
+    # marker): four long labels in one row ran off both edges
+    longest = max((len(h.get_label()) for h in handles), default=1) + 6
+    fits = max(1, int(fig.get_figwidth() * 18 // longest))
+    fig.legend(handles=handles, loc="outside lower center", ncol=min(fits, len(handles)) or 1,
                fontsize=7, frameon=False)  # fmt: skip
     data["legend"] = [h.get_label() for h in handles]
     title = (

@@ -99,9 +99,16 @@ class PaperTable:
 
 def build_tables(rows: list[dict[str, Any]]) -> list[PaperTable]:
     """Tables 2-6 of the paper, ours beside the paper's values (only rows of the paper's
-    experiment: ``paper_row`` set by `thermodem.report.match.annotate`)."""
+    experiment: ``paper_row`` set by `thermodem.report.match.annotate`).
+
+    None at all when the rows hold temperature paths and fill no cell of Tables 3-6 (a thermal
+    cycle study): its tables.md, CSVs and terminal then show the paths, not five empty paper
+    tables (Table 2, analytical, is always full)."""
     idx = index(rows)
-    return [_table2(), _table3(idx), _table4(idx), *(_difference_table(idx, m) for m in MODES)]
+    dem = [_table3(idx), _table4(idx), *(_difference_table(idx, m) for m in MODES)]
+    if all(t.n_missing == t.n_cells for t in dem) and path_tables(rows):
+        return []
+    return [_table2(), *dem]
 
 
 def _table2() -> PaperTable:
@@ -250,6 +257,8 @@ def tables_markdown(tables: list[PaperTable], rows: list[dict[str, Any]]) -> str
         "Each cell: ours | paper. — : not computed yet (no results for that cell).",
         "",
     ]
+    if not tables:
+        out = ["# thermodem results", ""]
     ns = sorted({c.n for t in tables for _, cells in t.rows for c in cells if c.sd is not None})
     if ns:
         out += [
