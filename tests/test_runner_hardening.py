@@ -148,11 +148,51 @@ def test_a_corrupt_snapshot_is_noticed_with_every_record_present(regular, tmp_pa
     assert numbers(rows_of(folder)) == numbers(rows_of(ref))
 
 
+def test_a_resume_hashes_snapshot_files_and_reads_back_only_changed_ones(
+    regular, tmp_path, monkeypatch
+):
+    """Each record holds the SHA-256 of its snapshot's bytes: a resume hashes the files (not
+    reading ~200 HDF5 objects each); one bit flipped in a position, same size and mtime, is a
+    changed file, read back in full, found corrupt and computed again."""
+    import h5py
+
+    card, ref = regular
+    folder = copy_of(ref, tmp_path / card.name)
+    stage, _children = fcc_10(card)
+    snap = folder / "tasks" / f"{stage.key}.h5"
+    rec = json.loads((folder / "tasks" / f"{stage.key}.json").read_text())
+    assert rec["snapshot_file_sha256"] == store._file_sha256(snap)
+    reads = []
+    import thermodem.snapshot as snapmod
+
+    original = snapmod.read_snapshot
+
+    def counting(path, *a, **k):
+        reads.append(Path(path).name)
+        return original(path, *a, **k)
+
+    monkeypatch.setattr(snapmod, "read_snapshot", counting)
+    outcome = rn.run([(card, "regular.yaml")], out=tmp_path, workers=1)
+    assert not outcome.executed and len(outcome.cached) == 30 and reads == []
+    with h5py.File(snap, "r") as f:
+        offset = f["particles/all/position/value"].id.get_offset()
+    st = snap.stat()
+    raw = bytearray(snap.read_bytes())
+    raw[offset + 8 * 5] ^= 0x01  # the least significant byte of x[1]
+    snap.write_bytes(bytes(raw))
+    os.utime(snap, ns=(st.st_atime_ns, st.st_mtime_ns))
+    outcome = rn.run([(card, "regular.yaml")], out=tmp_path, workers=1)
+    assert reads == [snap.name] and outcome.executed == [stage.key]
+    assert len(outcome.warnings) == 1 and "corrupt" in outcome.warnings[0]
+    assert numbers(rows_of(folder)) == numbers(rows_of(ref))
+    read_snapshot(snap)  # whole again
+
+
 def test_a_parent_found_unreadable_at_submit_is_recomputed_once(regular, tmp_path, monkeypatch):
     """The snapshot check at start-up let through (patched away): the child finds its parent
     unreadable when it is about to run; the parent is computed again, then the child."""
     card, ref, folder, stage, children, _snap = damaged(regular, tmp_path, drop_children=True)
-    monkeypatch.setattr(store, "_snapshot_problem", lambda p: None if p.exists() else "missing")
+    monkeypatch.setattr(store, "_snapshot_problem", lambda p, *_: None if p.exists() else "missing")
     outcome = rn.run([(card, "regular.yaml")], out=tmp_path, workers=1)
     assert not outcome.failed and stage.key in outcome.executed
     assert stage.key not in outcome.cached and accounted(outcome, 30)

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import contextlib
 import datetime as _dt
+import hashlib
 import json
 import os
 import platform
@@ -239,7 +240,10 @@ def _load_record(
         return None, None
     if need_snapshot:
         snap = _snapshot_path(folder, task.key)
-        problem = _snapshot_problem(snap) if verify else (None if snap.exists() else "missing")
+        expected = rec.get("snapshot_file_sha256") if verify else None
+        problem = (
+            _snapshot_problem(snap, expected) if verify else (None if snap.exists() else "missing")
+        )
         if problem is not None:
             return None, f"snapshot {snap} of {task.label} is {problem}: computing it again"
     return rec, None
@@ -379,6 +383,7 @@ def _write_result(
             series=series,
         )
         rec["snapshot"] = f"tasks/{task.key}.h5"
+        rec["snapshot_file_sha256"] = _file_sha256(path)
     atomic_write_json(_record_path(folder, task.key), rec)  # the commit marker, last
 
 
@@ -389,12 +394,28 @@ RECORD_BYTES = 4096  # tasks/<key>.json
 ROW_BYTES = 5 * 1024  # one summary row in summary.json + summary.csv, old and new side by side
 
 
-def _snapshot_problem(path: Path) -> str | None:
-    """Why the snapshot at ``path`` cannot be a task's input (missing, unreadable), or None."""
+def _file_sha256(path: Path) -> str:
+    """The SHA-256 of a file's bytes (hex)."""
+    with open(path, "rb") as fh:
+        return hashlib.file_digest(fh, "sha256").hexdigest()
+
+
+def _snapshot_problem(path: Path, file_sha256: str | None = None) -> str | None:
+    """Why the snapshot at ``path`` cannot be a task's input (missing, unreadable), or None.
+
+    ``file_sha256``, the hash of the file's bytes recorded when it was written: a file that still
+    has exactly those bytes is the file that was written then, and is not read again: hashing a
+    1 MB snapshot took 2 ms where checking its ~200 HDF5 objects took 54 ms and reading it back
+    100 ms (N = 1000, both cores busy; 2000 snapshots in a cycle study). Any other file (or a
+    record written before this hash) is read back in full, checksum included."""
     from thermodem.snapshot import SnapshotError, read_snapshot
 
     if not path.exists():
         return "missing"
+    if file_sha256 is not None:
+        with contextlib.suppress(OSError):
+            if _file_sha256(path) == file_sha256:
+                return None
     try:
         read_snapshot(path)
     except (SnapshotError, OSError) as exc:
