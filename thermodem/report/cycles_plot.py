@@ -78,6 +78,7 @@ def _plot(data: dict[str, Any]) -> Any:
     )
     colour = {g: COLOURS[i % len(COLOURS)] for i, g in enumerate(data["groups"])}
     labels: dict[str, str] = {}  # group -> legend label (N and realisations)
+    cards = sorted({c[0] for c in data["columns"]})
     for j, col in enumerate(data["columns"]):
         card, path, p_T, boundary = col
         _, label = main_quantity(boundary)
@@ -88,7 +89,8 @@ def _plot(data: dict[str, Any]) -> Any:
                 continue
             c = colour[g]
             n = ", ".join(map(str, d["n_particles"])) or "?"
-            labels.setdefault(g, f"{g} (N = {n}, {d['n']} realisation{'s' * (d['n'] != 1)})")
+            name = g.split("/", 1)[1] if "/" in g and len(cards) == 1 else g
+            labels.setdefault(g, f"{name} (N = {n}, {d['n']} realisation{'s' * (d['n'] != 1)})")
             if d["loop"]:
                 bottom.axhline(d["loop"][0][1], color=c, lw=0.6, ls=":")  # the p_T state
                 top.plot(*zip(*d["loop"], strict=True), color=c, marker="o", ms=3, lw=1.0)
@@ -100,7 +102,10 @@ def _plot(data: dict[str, Any]) -> Any:
                 bottom.errorbar(x, y, yerr=[v or 0.0 for v in sd], color=c, marker="o", ms=3,
                                 lw=1.0, capsize=2.5, elinewidth=0.8)  # fmt: skip
         p_text = f"{p_T:g} kPa" if p_T is not None else "?"
-        top.set_title(f"{card}: {path} ({boundary}), p_T = {p_text}", fontsize=8)
+        where = (
+            f"{card}: " if len({c[0] for c in data["columns"]}) > 1 else ""
+        )  # one card: said once
+        top.set_title(f"{where}{path} ({boundary.replace('_', ' ')}), p_T = {p_text}", fontsize=8)
         top.set_xlabel("T − T_0 [K]")
         top.set_ylabel(label)
         last = max((a[0] for g in data["groups"] for a in data["series"].get((col, g), {}).get(
@@ -127,6 +132,8 @@ def _plot(data: dict[str, Any]) -> Any:
         "after each full cycle, the p_T state's value dotted; error bars ± 1 sd over the "
         "realisations (other seeds)"
     )
+    if len(cards) == 1:
+        title = f"{cards[0]}. {title}"
     fig.suptitle(textwrap.fill(title, int(fig.get_figwidth() * 14)), fontsize=9)
     return fig
 
