@@ -340,7 +340,7 @@ def test_every_model_forbids_extra_keys_and_documents_every_field():
                 for sub in getattr(t, "__args__", ()) + (t,):
                     if isinstance(sub, type) and hasattr(sub, "model_fields"):
                         stack.append(sub)
-    assert len(seen) == 13  # with PathCard and CyclesCard (issue 23)
+    assert len(seen) == 14  # with PathCard, CyclesCard (issue 23), TemperatureDependence (24)
 
 
 def test_validate_imports_neither_numba_nor_h5py():

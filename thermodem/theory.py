@@ -47,6 +47,7 @@ __all__ = [
     "p_heated",
     "packing_variable",
     "predict",
+    "predict_varying",
     "segment_stress",
     "similarity_strain",
     "stress_from_force",
@@ -272,6 +273,33 @@ def predict(
     return HeatedStress(
         p_Pa=_out(p_new), dp_Pa=_out(dp), contacts_open=_out(is_open), overlap_over_R=_out(g)
     )
+
+
+def predict_varying(
+    p_T: ArrayLike, strain: ArrayLike, M_T: ArrayLike, M_heated: ArrayLike, P: ArrayLike
+) -> HeatedStress:
+    """Eq. (14) for properties that change with temperature (card/thermal.py): the radius grows by
+    1 + ``strain`` (the integral of alpha(T) over the change, in place of alpha dT) and the
+    contacts' material variable goes from ``M_T`` (at T_0, which with p_T fixes the overlap,
+    eq. 11) to ``M_heated`` (at T_0 + dT). The Hertz force is linear in M at a given overlap, so
+
+        p_{T+dT} = (M_heated / M_T) p_T (1 + strain)^(1/2) (1 + 2 strain / s)^(3/2),
+
+    s from eq. (11) with M_T. Constant properties (M_heated = M_T, strain = alpha dT) are eq. (14)
+    itself; on the FCC and SC lattices it keeps eq. (14)'s own error against the exact lattice
+    (< 3e-4 at 10-80 K, tests/test_thermal_properties.py)."""
+    base = predict(p_T, 1.0, M_T, P, strain)  # alpha dT -> strain
+    ratio = np.asarray(_positive("M_heated", M_heated)) / np.asarray(_positive("M_T", M_T))
+    p = np.asarray(base.p_Pa) * ratio
+    p0 = np.broadcast_to(np.asarray(p_T, dtype=np.float64), p.shape)
+    # dp without cancellation: ratio (p_T + dp_14) - p_T = ratio dp_14 + (ratio - 1) p_T
+    dp = np.where(
+        np.asarray(base.contacts_open), -p0, ratio * np.asarray(base.dp_Pa) + (ratio - 1.0) * p0
+    )
+    return HeatedStress(
+        p_Pa=_out(p), dp_Pa=_out(dp), contacts_open=base.contacts_open,
+        overlap_over_R=base.overlap_over_R,
+    )  # fmt: skip
 
 
 def p_heated(

@@ -59,7 +59,12 @@ class ExperimentCard(_Card):
     def _cross(self) -> ExperimentCard:
         raw = {
             "samples": [{"name": s.name} for s in self.samples],
-            "material": {"alpha_per_K": self.material.alpha_per_K},
+            "material": {"alpha_per_K": self.material.alpha_per_K}
+            | (
+                {"temperature_dependence": {"dT_K": self.material.temperature_dependence.dT_K}}
+                if self.material.temperature_dependence is not None
+                else {}
+            ),
             "heating": {"dT_K": self.heating.dT_K} if self.heating is not None else None,
             "paths": [p.model_dump(mode="json") for p in self.paths],
         }
@@ -117,6 +122,32 @@ def cross_problems(data: Any) -> list[tuple[tuple[str | int, ...], str]]:
             (("heating",), "give heating (single changes), paths (temperature paths), or both")
         )
     out += _path_problems(paths if isinstance(paths, list) else [], alpha)
+    out += _table_problems(material, dT, paths)
+    return out
+
+
+def _table_problems(material: Any, dT: Any, paths: Any) -> list[tuple[tuple[str | int, ...], str]]:
+    """A temperature_dependence table is not extrapolated: every heating dT inside its range;
+    temperature paths keep constant properties in this version (raw data)."""
+    table = material.get("temperature_dependence") if isinstance(material, dict) else None
+    rows = table.get("dT_K") if isinstance(table, dict) else None
+    if not (isinstance(rows, list) and len(rows) >= 2 and all(_number(t) for t in rows)):
+        return []
+    lo, hi = rows[0], rows[-1]
+    out: list[tuple[tuple[str | int, ...], str]] = []
+    for i, t in enumerate(dT if isinstance(dT, list) else []):
+        if _number(t) and not lo <= t <= hi:
+            why = (
+                f"dT = {t:g} K is outside material.temperature_dependence.dT_K "
+                f"[{lo:g}, {hi:g}] K (the table is not extrapolated)"
+            )
+            out.append((("heating", "dT_K", i), why))
+    if paths:
+        why = (
+            "temperature paths need constant material properties in this version: "
+            "material.temperature_dependence applies to heating (single changes) only"
+        )
+        out.append((("paths",), why))
     return out
 
 

@@ -17,6 +17,7 @@ from pydantic import Field, model_serializer, model_validator
 from thermodem import materials as _materials
 from thermodem.card._base import NAME_PATTERN, SafeName, _Card, _FieldError
 from thermodem.card.sizes import SizeDistribution
+from thermodem.card.thermal import TemperatureDependence, fill_scalars
 from thermodem.theory import G_MAX_PA, G_MIN_PA
 
 # The largest sample: 4 x 10^6 spheres (an FCC lattice of 100 cells per side); the engine holds
@@ -28,6 +29,8 @@ MAX_PARTICLES = 4_000_000
 RSA_JAMMING_FRACTION = 0.3841
 RSA_MIN_VOID_RATIO = 1.0 / RSA_JAMMING_FRACTION - 1.0  # e = 1.6035
 RADIUS_MM: dict[str, float] = {"ge": 1e-6, "le": 1e4}  # a particle radius: 1 nm to 10 m
+
+_TABLED = ("G_GPa", "nu", "alpha_per_K")  # the properties a temperature_dependence table can give
 
 # the library's names, for the schema and the error of an unknown preset
 _MATERIAL_NAMES = Literal[_materials.names()]  # type: ignore[valid-type]
@@ -65,6 +68,12 @@ class MaterialCard(_Card):
         lt=1e-2,
         description="Linear thermal expansion coefficient alpha [1/K], |alpha| < 1e-2 (Table 1: 9e-6).",
     )
+    temperature_dependence: TemperatureDependence | None = Field(
+        None,
+        description="G, nu and alpha against T - T_0 (a table, linear between rows); the "
+        "properties it gives take their T_0 values from it. Unset: constant properties, as the "
+        "paper (assumption iii).",
+    )
 
     @model_validator(mode="before")
     @classmethod
@@ -80,8 +89,37 @@ class MaterialCard(_Card):
         if isinstance(data, dict) and "name" in data and "preset" not in data:
             raise ValueError("a material is named by 'preset: NAME' (or 'material: NAME')")
         if isinstance(data, dict) and data.get("preset") in _MATERIAL_NAMES.__args__:
-            data = {**_materials.get(data["preset"]).values(), **data}
+            table = data.get("temperature_dependence")
+            tabled = {k for k in _TABLED if isinstance(table, dict) and table.get(k) is not None}
+            preset = _materials.get(data["preset"]).values()
+            data = {**{k: v for k, v in preset.items() if k not in tabled}, **data}
         return data
+
+    @model_validator(mode="after")
+    def _table_sets_its_scalars(self) -> MaterialCard:
+        """The scalars of the properties the table gives are its values at dT = 0."""
+        if self.temperature_dependence is not None:
+            given = {k: getattr(self, k) for k in _TABLED if k in self.model_fields_set}
+            for k, v in fill_scalars(self.temperature_dependence, given).items():
+                setattr(self, k, v)
+        return self
+
+    @model_serializer(mode="wrap")
+    def _drop_constant(self, handler: Any) -> dict[str, Any]:
+        out = handler(self)
+        if out.get("temperature_dependence", 0) is None:
+            del out["temperature_dependence"]  # constant properties: dumps and task keys as before
+        return out
+
+    @property
+    def temperature_dependent(self) -> bool:
+        return self.temperature_dependence is not None
+
+    def thermal_strain(self, dT: float) -> float:
+        """ε = ∫_0^dT α: the radius at T_0 + dT is R_T (1 + ε); α dT for a constant α (eq. 7)."""
+        td = self.temperature_dependence
+        eps = td.strain(dT) if td is not None else None
+        return self.alpha_per_K * dT if eps is None else eps
 
     @classmethod
     def __get_pydantic_json_schema__(cls, core_schema: Any, handler: Any) -> dict[str, Any]:
@@ -99,20 +137,26 @@ class MaterialCard(_Card):
     def label(self) -> str:
         """``quartz``, ``quartz (modified: G)``, ``glass`` (Table 1) or ``custom``."""
         base = _materials.get(self.preset or _materials.DEFAULT)
-        values = self.model_dump()
+        values = self.model_dump(exclude={"temperature_dependence"})
         if self.preset is None:  # the fields the card gave
             given = {f: values[f] for f in self.model_fields_set if f in values}
         else:  # the preset filled the rest: what differs from it was given
             given = {f: v for f, v in values.items() if v != getattr(base, f)}
-        return _materials.label(base.name, base.values(), given)
+        text = _materials.label(base.name, base.values(), given)
+        return text + (", temperature-dependent" if self.temperature_dependent else "")
 
-    def to_material(self) -> Any:
-        """SI ``thermodem.dem.state.Material`` (G [Pa], nu, density [kg/m^3], alpha [1/K])."""
+    def to_material(self, dT: float = 0.0) -> Any:
+        """SI ``thermodem.dem.state.Material`` (G [Pa], nu, density [kg/m^3], alpha [1/K]) at
+        T_0 + dT (the same at every dT for constant properties)."""
         from thermodem.dem.state import Material
 
-        return Material(
-            G=self.G_GPa * 1e9, nu=self.nu, density=self.density_kg_m3, alpha=self.alpha_per_K
-        )
+        td = self.temperature_dependence
+        G, nu, alpha = self.G_GPa, self.nu, self.alpha_per_K
+        if td is not None and dT != 0.0:
+            G = td.value("G_GPa", dT) or G
+            nu = v if (v := td.value("nu", dT)) is not None else nu
+            alpha = v if (v := td.value("alpha_per_K", dT)) is not None else alpha
+        return Material(G=G * 1e9, nu=nu, density=self.density_kg_m3, alpha=alpha)
 
 
 # ------------------------------------------------------------------------------------- packing

@@ -1,7 +1,9 @@
 """Heating by radius expansion with the cell fixed (section 3.3): the Fix and Release cases.
 
 Every radius becomes R_T (1 + alpha dT), computed from the reference radius (never compounded);
-mass is unchanged (heating conserves mass). *Fix*: positions held, forces evaluated once at the new
+mass is unchanged (heating conserves mass). With a material's ``temperature_dependence`` the radius
+is R_T (1 + eps), eps the integral of alpha(T) from T_0 to T_0 + dT, and the contacts take G and nu
+at T_0 + dT (card/thermal.py). *Fix*: positions held, forces evaluated once at the new
 radii, no time integration. *Release*: particles move with the release friction and damping until
 the stress converges.
 """
@@ -62,12 +64,15 @@ def heat(
         raise ValueError(f"mode {mode!r}: one of 'fix', 'release'")
     t0 = time.perf_counter()
     st = state.copy()
-    alpha = card.material.alpha_per_K
-    if abs(alpha * dT) >= 1:
-        raise EngineError(f"|alpha*dT| = {abs(alpha * dT):.3g} >= 1: the radii would vanish")
+    mat = card.material
+    eps = mat.thermal_strain(dT)  # alpha dT (eq. 7), or the integral of a tabled alpha(T)
+    if abs(eps) >= 1:
+        raise EngineError(f"|thermal strain| = {abs(eps):.3g} >= 1: the radii would vanish")
+    if mat.temperature_dependent:  # the contacts' G and nu at T_0 + dT (card/thermal.py)
+        st.material = mat.to_material(dT)
     eng = engine_for(st, history, mu_compression, card, damping_of(card.release.damping))
     before = _pairs(eng)
-    eng.set_radii(st.radius0 * (1.0 + alpha * dT))  # eq. (7), from the reference radius
+    eng.set_radii(st.radius0 * (1.0 + eps))  # eq. (7), from the reference radius
     m = eng.measure()
     after = _pairs(eng)
     new = int(np.setdiff1d(after, before, assume_unique=True).size)

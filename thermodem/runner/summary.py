@@ -75,9 +75,13 @@ def summary_rows(
                 row["e_T"] = e_T
                 row["Z_T"] = Z_T
                 row["p_T_stage_kPa"] = parent["observables"]["p_kPa"]
-                pred = theory.predict(
-                    p_T, t.dT_K, M, float(theory.packing_variable(e_T, Z_T)), alpha
-                )  # eq. (14) from the measured state
+                P = float(theory.packing_variable(e_T, Z_T))
+                if card.material.temperature_dependent:  # eq. (14) with G, nu, alpha of T
+                    hot = card.material.to_material(t.dT_K)
+                    strain = card.material.thermal_strain(t.dT_K)
+                    pred = theory.predict_varying(p_T, strain, M, hot.M, P)
+                else:
+                    pred = theory.predict(p_T, t.dT_K, M, P, alpha)  # eq. (14), measured state
                 row["p_analytical_kPa"] = float(pred.p_Pa) / 1e3
                 row["dp_analytical_kPa"] = float(pred.dp_Pa) / 1e3
                 dp = obs["dp_kPa"]
