@@ -100,6 +100,26 @@ def test_a_rung_identical_to_the_reference_has_a_bias_interval_holding_0(ladder)
     assert row.count("≈0") == len(QUANTITIES)
 
 
+def test_particle_steps_are_the_deterministic_cost(ladder):
+    """Each realisation records its four tasks' time steps and steps x N; the cost is the mean of
+    those, the same for a rung identical to the reference (x fewer = 1), and halving the time
+    step (0.2 -> 0.1) costs more of them; the summaries' own steps add up to the record."""
+    _card, out, data = ladder
+    ref, same, coarse = (_rung(data, x) for x in ("dt factor 0.1", "same as the reference",
+                                                  "dt factor 0.2"))  # fmt: skip
+    for r in (ref, coarse):
+        for x in r["realisations"]:
+            assert x["steps"] > 0 and x["particle_steps"] == 150 * x["steps"]
+        assert r["cost"]["mean"] == pytest.approx(np.mean([x["particle_steps"]
+                                                           for x in r["realisations"]]))  # fmt: skip
+    assert same["cost"] == ref["cost"] and same["cost_ratio"] == 1.0
+    assert coarse["cost_ratio"] > 1.2
+    rows = json.loads((out / "runs" / "s-n150-p100kPa-dT10K" / "dt-factor-0.2" /
+                       "summary.json").read_text())["rows"]  # fmt: skip
+    seed3 = [r for r in rows if r["sample"].endswith("s3")]
+    assert sum(int(r.get("steps") or 0) for r in seed3) == coarse["realisations"][0]["steps"]
+
+
 def test_wall_times_failed_rungs_and_the_files(ladder):
     _card, out, data = ladder
     for label in ("dt factor 0.1", "dt factor 0.2"):

@@ -88,6 +88,16 @@ def wall_stats(reals: list[dict[str, Any]]) -> dict[str, Any]:
     return {"mean_s": mean, "sd_s": sd, "n": len(used)}
 
 
+def cost_stats(reals: list[dict[str, Any]]) -> dict[str, Any]:
+    """Mean and sd of the particle-steps (time steps x N) per realisation: the cost no host load
+    changes (None: realisations recorded before steps were)."""
+    used = [r["particle_steps"] for r in reals if r.get("particle_steps")]
+    if len(used) != len(reals):
+        return {"mean": None, "sd": None}
+    mean, sd = stats.mean_sd([float(u) for u in used])
+    return {"mean": mean, "sd": sd}
+
+
 def analyse(rungs: list[dict[str, Any]], reference: int, design: str) -> list[dict[str, Any]]:
     """Adds ``wall``, ``speedup`` and ``stats`` to every complete rung (see the module docstring);
     ``reference``: the index of the reference rung. Raises TradeoffError if it is incomplete."""
@@ -99,6 +109,7 @@ def analyse(rungs: list[dict[str, Any]], reference: int, design: str) -> list[di
             f"be measured{': ' + why if why else ''}"
         )
     ref_wall = wall_stats(ref["realisations"])["mean_s"]
+    ref_cost = cost_stats(ref["realisations"])["mean"]
     for rung in rungs:
         if not _complete(rung):
             continue
@@ -110,6 +121,9 @@ def analyse(rungs: list[dict[str, Any]], reference: int, design: str) -> list[di
         rung["wall"] = wall_stats(reals)
         mean = rung["wall"]["mean_s"]
         rung["speedup"] = ref_wall / mean if mean > 0 else None
+        rung["cost"] = cost_stats(reals)
+        c = rung["cost"]["mean"]
+        rung["cost_ratio"] = ref_cost / c if ref_cost and c else None  # x fewer particle-steps
         rung["stats"] = {
             q.key: quantity_stats(q, reals, ref["realisations"], design) for q in QUANTITIES
         }
@@ -131,11 +145,17 @@ class Selection:
 
 
 def select(rungs: list[dict[str, Any]], target: float, reference: int = 0) -> Selection:
-    """The fastest rung (mean wall per realisation) other than the reference whose interval of
-    every quantity lies inside [-target, +target] (% or pp)."""
+    """The cheapest rung other than the reference whose interval of every quantity lies inside
+    [-target, +target] (% or pp): fewest particle-steps per realisation (deterministic), or the
+    shortest mean wall time when a rung has no step count (older records)."""
     cands = [r for i, r in enumerate(rungs) if i != reference and "stats" in r]
     passing = [r for r in cands if r["worst"] <= target]
-    chosen = min(passing, key=lambda r: r["wall"]["mean_s"]) if passing else None
+    by_cost = all((r.get("cost") or {}).get("mean") for r in passing)
+
+    def cost(r: dict[str, Any]) -> float:
+        return r["cost"]["mean"] if by_cost else r["wall"]["mean_s"]
+
+    chosen = min(passing, key=cost) if passing else None
     best = min(cands, key=lambda r: r["worst"]) if cands else None
     return Selection(
         chosen,

@@ -172,7 +172,7 @@ def realisations(
     kernel_loads: set[str] | frozenset = frozenset(),
 ) -> list[dict[str, Any]]:
     """One dict per seed of a rung's card, in seed order: seed, complete (all four tasks done),
-    wall_s (their sum), ``kernel_load`` (one of its tasks started its worker by loading or
+    wall_s (their sum), steps and particle_steps (time steps of the four, times N), ``kernel_load`` (one of its tasks started its worker by loading or
     compiling the Numba kernels: its wall time is not the setting's cost; ``kernel_loads`` holds
     those tasks' keys) and the :data:`QUANTITIES` (missing ones absent)."""
     by_sample: dict[str, dict[str, Any]] = {s.name: {} for s in card.samples}
@@ -196,6 +196,9 @@ def realisations(
         )
         if rec["complete"]:
             rec["wall_s"] = float(sum(got[st]["wall_s"] or 0.0 for st in stages))
+            # the deterministic cost: time steps x spheres, which no host load changes
+            rec["steps"] = int(sum(int(got[st].get("steps") or 0) for st in stages))
+            rec["particle_steps"] = rec["steps"] * int(got["compress"].get("n_particles") or 0)
             rec["kernel_load"] = any(got[st]["key"] in kernel_loads for st in stages)
         out.append(rec)
     return out

@@ -18,7 +18,8 @@ from typing import Any
 from thermodem.tradeoff.analysis import QUANTITIES
 from thermodem.tradeoff.stats import LEVEL
 
-_JSON_KEYS = ("label", "slug", "n_particles", "numerics", "tolerance_multiplier", "folder",
+_JSON_KEYS = ("label", "slug", "n_particles", "numerics", "tolerance_multiplier", "folder", "cost",
+              "cost_ratio",
               "realisations", "failed", "wall", "speedup", "stats", "worst")  # fmt: skip
 MARK = "≈0"  # the bias's interval contains 0: not distinguishable from 0
 
@@ -37,8 +38,9 @@ def table(rungs: list[dict[str, Any]], reference: int, first: str = "rung") -> l
     """The markdown table (lines) of analysed rungs; see the module docstring."""
     head = [f"{q.label} [{q.unit}]" for q in QUANTITIES]
     lines = [
-        f"| {first} | k | wall / realisation [s] | × faster | " + " | ".join(head) + " |",
-        "|---" * (4 + len(head)) + "|",
+        f"| {first} | k | wall / realisation [s] | × faster | particle-steps / realisation "
+        "(× fewer) | " + " | ".join(head) + " |",
+        "|---" * (5 + len(head)) + "|",
     ]
     order = [reference] + [i for i in range(len(rungs)) if i != reference]
     for i in order:
@@ -51,7 +53,12 @@ def table(rungs: list[dict[str, Any]], reference: int, first: str = "rung") -> l
         wall = f"{w['mean_s']:.1f} ± {w['sd_s']:.1f}" if w["n"] > 1 else f"{w['mean_s']:.1f}"
         if w["n"] != k:
             wall += f" ({w['n']} timed)"
-        lines.append(f"| {label} | {k} | {wall} | {r['speedup']:.1f} | " + " | ".join(cells) + " |")
+        c, ratio = r.get("cost") or {}, r.get("cost_ratio")
+        cost = "—" if not c.get("mean") else f"{c['mean']:.3g}"
+        cost += f" ({ratio:.2f})" if ratio else ""
+        lines.append(
+            f"| {label} | {k} | {wall} | {r['speedup']:.1f} | {cost} | " + " | ".join(cells) + " |"
+        )
     for r in rungs:
         if "stats" in r:
             continue
@@ -59,7 +66,7 @@ def table(rungs: list[dict[str, Any]], reference: int, first: str = "rung") -> l
         msg = next(iter(failed.values()), "incomplete").split(";")[0]
         lines.append(
             f"| {r['label']} | {len(r['realisations'])} | {len(failed)} of "
-            f"{len(r['realisations'])} stopped | — | {msg} |" + " |" * (len(head) - 1)
+            f"{len(r['realisations'])} stopped | — | — | {msg} |" + " |" * (len(head) - 1)
         )
     return lines
 
@@ -78,7 +85,10 @@ def legend(design: str) -> str:
         "deviation, in the same unit. Reference row: its mean and sd. Wall time: the sum of a "
         "realisation's four tasks (approach, p_T stage, Fix, Release; one thread each), mean ± "
         "sd over the realisations whose tasks did not start a worker by loading the Numba "
-        "kernels ('n timed': how many, when not all)."
+        "kernels ('n timed': how many, when not all); it moves with the host's load. "
+        "Particle-steps: the time steps of the four tasks times N, mean per realisation, and "
+        "how many times fewer than the reference's: the cost no host load changes (the x axis "
+        "of tradeoff.png)."
     )
 
 
@@ -99,6 +109,12 @@ def pareto(rungs: list[dict[str, Any]], reference: int, path: Path, title: str) 
 
     ref = rungs[reference]
     done = [(i, r) for i, r in enumerate(rungs) if "stats" in r]
+    steps = all((r.get("cost") or {}).get("mean") for _, r in done)
+    xlabel = (  # particle-steps: the cost no host load changes; wall time for older records
+        "particle-steps per realisation (time steps × N)"
+        if steps
+        else "wall time per realisation [s] (one core)"
+    )
     fig, axes = plt.subplots(2, 3, figsize=(13, 7.5), sharex=True)
     for ax, q in zip(axes.flat, QUANTITIES, strict=True):
         band = ref["stats"][q.key]["sd_scaled"]
@@ -106,7 +122,7 @@ def pareto(rungs: list[dict[str, Any]], reference: int, path: Path, title: str) 
         ax.axhline(0.0, color="0.4", lw=0.8)
         for i, r in done:
             iv = r["stats"][q.key]["interval"]
-            x = r["wall"]["mean_s"]
+            x = (r.get("cost") or {}).get("mean") or r["wall"]["mean_s"]
             ax.errorbar(
                 x, iv["bias"], yerr=iv["half"], fmt="o" if i != reference else "s", ms=4,
                 capsize=3, mfc="white" if iv["contains_zero"] else None,
@@ -117,7 +133,7 @@ def pareto(rungs: list[dict[str, Any]], reference: int, path: Path, title: str) 
         ax.set_title(q.label, fontsize=9)
         ax.set_ylabel(f"bias [{q.unit}]", fontsize=8)
     for ax in axes[-1]:
-        ax.set_xlabel("wall time per realisation [s] (one core)", fontsize=8)
+        ax.set_xlabel(xlabel, fontsize=8)
     axes.flat[0].legend(fontsize=7, loc="best")
     fig.suptitle(
         f"{title}: bias with its {100 * LEVEL:.0f} % interval (open: contains 0)", fontsize=10
