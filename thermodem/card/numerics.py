@@ -17,7 +17,7 @@ from pydantic import Field, field_validator, model_validator
 from thermodem.card._base import _Card, file_name_problem
 
 # Named numerics blocks a card can pick (`numerics: {preset: fast}`); fields the card sets itself
-# win. Measured trade of each: docs/tradeoff.md (thermodem tradeoff), "The single-seed ladder".
+# win. Measured trade of each: docs/tradeoff.md (thermodem tradeoff), "The presets".
 PRESETS: dict[str, dict[str, float]] = {
     # 0.3, not 0.35: with the undamped approach (section 3.2) 0.35 blew up in the hot gas in 5 of
     # 12 approaches at N = 1000 (all four Dense seeds); 0.3 ran all 12 (docs/tradeoff.md)

@@ -127,10 +127,12 @@ def _target_lines(
             )
         ], found
     r = sel.chosen
+    c, ratio = (r.get("cost") or {}).get("mean"), r.get("cost_ratio")
+    cost = f"{c:.3g} particle-steps ({ratio:.2f}× fewer) and " if c and ratio else ""
     lines = [
         (
             f"Target ±{target:g} (% / pp): the fastest {what} whose intervals all lie inside it "
-            f"is '{r['label']}' ({r['wall']['mean_s']:.1f} s per realisation, "
+            f"is '{r['label']}' ({cost}{r['wall']['mean_s']:.1f} s per realisation, "
             f"{r['speedup']:.1f}× faster than the reference; its largest |bound| "
             f"{r['worst']:.2f}). In a card:"
         ),
