@@ -160,3 +160,38 @@ def test_heating_conserves_each_particle_mass():
     assert res.state.material.G == pytest.approx(27.0e9)
     assert (res.state.mass == m0).all()
     assert res.state.radius == pytest.approx(st.radius0 * (1 + card.material.thermal_strain(50)))
+
+
+def test_predict_takes_the_material_and_its_table_from_a_card(tmp_path):
+    """``predict --card`` evaluates (T15) with the card's table, the same numbers as by hand;
+    out-of-table dT, a clashing material option and --target are refused (exit 2, one line)."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from thermodem.cli import app
+
+    card = tmp_path / "tdep.yaml"
+    card.write_text(CARD)
+    cli = CliRunner()
+    res = cli.invoke(app, ["predict", "--packing", "fcc,dense", "--pT", "100", "--dT", "-30,10,50",
+                           "--card", str(card), "--json"])  # fmt: skip
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.output)
+    assert doc["material"]["temperature_dependence"]["G_GPa"] == TABLE["G_GPa"]
+    mat = parse_card(CARD).material
+    M0 = mat.to_material().M
+    for r in doc["results"]:
+        hot = mat.to_material(r["dT_K"]).M
+        expect = _by_hand(1e5, r["e_T"], r["Z_T"], M0, hot, mat.thermal_strain(r["dT_K"]))
+        assert r["p_kPa"] * 1e3 == pytest.approx(expect, rel=1e-12, abs=1e-9)
+    assert {r["dT_K"] for r in doc["results"] if r["contacts_open"]} == {-30.0}
+    for extra, why in (
+        (["--dT", "150"], "dT = 150 K is outside the card's temperature_dependence.dT_K"),
+        (["--dT", "10", "--material", "quartz"], "--card gives the material: drop --material"),
+        (["--target", "200"], "--target with a temperature-dependent material"),
+    ):
+        res = cli.invoke(app, ["predict", "--packing", "fcc", "--pT", "100", "--card", str(card),
+                               *extra])  # fmt: skip
+        assert res.exit_code == 2 and why in res.output, res.output
+        assert "Traceback" not in res.output

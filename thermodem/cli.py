@@ -268,6 +268,17 @@ def predict(
             show_default=False,
         ),
     ] = None,
+    card: Annotated[
+        Path | None,
+        typer.Option(
+            "--card",
+            metavar="CARD.yaml",
+            help="Take the material from an experiment card, its temperature_dependence table "
+            "included (eq. 14 generalised, docs/theory.md); not with --material, --G, --nu, "
+            "--alpha.",
+            show_default=False,
+        ),
+    ] = None,
     from_path: Annotated[
         Path | None,
         typer.Option(
@@ -300,6 +311,7 @@ def predict(
       thermodem predict --material list
       thermodem predict --from examples/fcc3_100kPa.data --dT 10
       thermodem predict --packing medium --pT 100 --dT 10 --sizes uniform:0.25,0.75
+      thermodem predict --packing fcc --pT 100 --dT 10,50 --card examples/temperature_dependent.yaml
     """
     from thermodem import predict as pr
 
@@ -308,7 +320,7 @@ def predict(
             out = pr.material_list(as_json)
         elif from_path is not None:
             given = {"--pT": pT, "--packing": packing, "--e": e, "--Z": Z, "--target": target}
-            given |= {"--sizes": sizes, "--grading": grading}
+            given |= {"--sizes": sizes, "--grading": grading, "--card": card}
             pr.from_clash(given, delta)
             dTs = _floats(dT, "--dT")
             out = pr.from_packing(
@@ -319,6 +331,9 @@ def predict(
 
             if target is not None or delta:
                 _fail("--sizes/--grading print dp [kPa] forward: drop --target and --delta")
+            if card is not None:
+                _fail("--card (a temperature-dependent material) does not combine with "
+                      "--sizes/--grading yet: give --material, --G, --nu, --alpha")  # fmt: skip
             p_T = _floats(pT, "--pT") or pr.DEFAULT_P_T_KPA
             names = [n for n in packing.split(",") if n.strip()] if packing else None
             out = ps.command(
@@ -333,7 +348,7 @@ def predict(
             names = [n for n in packing.split(",") if n.strip()] if packing else None
             out = pr.command(
                 p_T, _floats(dT, "--dT"), targets, names, e, Z, material, G, nu, alpha,
-                delta=delta, digits=digits, as_json=as_json,
+                delta=delta, digits=digits, as_json=as_json, card=card,
             )  # fmt: skip
     except ValueError as exc:  # TheoryInputError, SnapshotError: the message names the input
         _fail(str(exc))

@@ -32,6 +32,8 @@ class MaterialSpec:
     G_GPa: float
     nu: float
     alpha_per_K: float
+    # a card's material.temperature_dependence (``--card``): G, nu, alpha against dT
+    table: Any = None
 
     @property
     def M_Pa(self) -> float:
@@ -139,7 +141,7 @@ def forward(
                 e, Z, row = pk.state_at(p_T)
                 P = float(theory.packing_variable(e, Z))  # eq. (13)
                 try:
-                    r = theory.predict(p_T * 1e3, dT, M, P, mat.alpha_per_K)  # eq. (14)
+                    r = _heated(mat, p_T * 1e3, dT, M, P)
                 except theory.TheoryInputError as exc:
                     raise _cli_error(exc) from None
                 rows.append(
@@ -158,6 +160,54 @@ def forward(
                     }
                 )
     return rows
+
+
+def _heated(mat: MaterialSpec, p_T: float, dT: float, M: float, P: float) -> Any:
+    """Eq. (14), or with a temperature table its generalisation (docs/theory.md, T15)."""
+    if mat.table is None:
+        return theory.predict(p_T, dT, M, P, mat.alpha_per_K)  # eq. (14)
+    t = mat.table
+    if not t.covers(dT):
+        raise ValueError(
+            f"dT = {dT:g} K is outside the card's temperature_dependence.dT_K "
+            f"[{t.dT_K[0]:g}, {t.dT_K[-1]:g}] K (the table is not extrapolated)"
+        )
+    G = t.value("G_GPa", dT)
+    nu = t.value("nu", dT)
+    M1 = float(theory.material_variable((mat.G_GPa if G is None else G) * 1e9,
+                                        mat.nu if nu is None else nu))  # fmt: skip
+    strain = t.strain(dT)
+    strain = mat.alpha_per_K * dT if strain is None else strain
+    return theory.predict_varying(p_T, strain, M, M1, P)
+
+
+def _table_note(t: Any) -> str:
+    """The line under the title for a temperature table: what changes, and the source."""
+    given = [n for n, v in (("G", t.G_GPa), ("nu", t.nu), ("alpha", t.alpha_per_K)) if v]
+    src = f"; source: {t.source}" if t.source else ""
+    return (
+        f" at T_0; {', '.join(given)} from its table over dT {t.dT_K[0]:g} to {t.dT_K[-1]:g} K "
+        f"(eq. 14 generalised, docs/theory.md T15){src}"
+    )
+
+
+def card_material(path: Any, clash: dict[str, Any]) -> MaterialSpec:
+    """``--card``: the material of an experiment card (its temperature_dependence included);
+    ``clash``: the material options also given (an error: the card's material is the whole)."""
+    given = [k for k, v in clash.items() if v is not None]
+    if given:
+        raise ValueError(f"--card gives the material: drop {', '.join(given)}")
+    from thermodem.card import CardError, load_card
+
+    try:
+        card = load_card(path)
+    except CardError as exc:
+        raise ValueError(str(exc)) from None
+    m = card.material
+    return MaterialSpec(
+        name=f"{m.label} (from {path})", G_GPa=m.G_GPa, nu=m.nu, alpha_per_K=m.alpha_per_K,
+        table=m.temperature_dependence,
+    )  # fmt: skip
 
 
 def inverse(
@@ -212,7 +262,8 @@ def as_json_payload(
             "nu": mat.nu,
             "alpha_per_K": mat.alpha_per_K,
             "M_GPa": mat.M_Pa / 1e9,
-        },
+        }
+        | ({"temperature_dependence": mat.table.model_dump()} if mat.table is not None else {}),
         "results": rows,
     }
 
@@ -243,6 +294,7 @@ def render(
         what = "p_{T+dT} [kPa] after heating by dT (eq. 14, centres fixed)"
     heading = Text(
         f"{what}\n{mat.name}: G = {mat.G_GPa:g} GPa, nu = {mat.nu:g}, alpha = {mat.alpha_per_K:g} 1/K"
+        + (_table_note(mat.table) if mat.table is not None else "")
     )
     table = Table()
     table.add_column(Text("p_T [kPa]"), justify="right")
@@ -357,8 +409,10 @@ def command(
     delta: bool,
     digits: int | None,
     as_json: bool,
+    card: Any = None,
 ) -> Output:
-    """``thermodem predict`` without ``--from``: eq. (14) forward (``dT_K``) or inverse (targets).
+    """``thermodem predict`` without ``--from``: eq. (14) forward (``dT_K``) or inverse (targets);
+    ``card``: a card whose material (temperature table included) replaces the named one.
 
     Returns the JSON text (``as_json``) or the rich table, and the Hertz-range warning if any;
     raises ValueError (bad input)."""
@@ -367,7 +421,14 @@ def command(
         if p_T > P_MAX_KPA:
             raise ValueError(f"invalid p_T = {p_T:g} kPa: must be <= {P_MAX_KPA:g} kPa (10 GPa)")
     dTs = DEFAULT_DT_K if dT_K is None else dT_K
-    mat = material(material_name, G_GPa, nu, alpha)
+    if card is not None:
+        mat = card_material(card, {"--material": material_name, "--G": G_GPa, "--nu": nu,
+                                   "--alpha": alpha})  # fmt: skip
+        if targets_kPa is not None and mat.table is not None:
+            raise ValueError("--target with a temperature-dependent material is not supported: "
+                             "give --dT")  # fmt: skip
+    else:
+        mat = material(material_name, G_GPa, nu, alpha)
     packs = packings(packing_names, e, Z)
     inverse_mode = targets_kPa is not None
     if targets_kPa is None:
