@@ -168,7 +168,10 @@ def test_card_material_problems_name_the_line_and_the_field(line, needle):
 def test_every_shipped_card_loads_and_dumps_exactly_four_material_values():
     for path in sorted((ROOT / "experiments").glob("*.yaml")):
         card = load_card(path)
-        assert set(card.material.model_dump()) == set(materials.FIELDS)
+        dump = card.material.model_dump()
+        assert set(dump) - {"temperature_dependence"} == set(materials.FIELDS)
+        # the table is dumped only where the card gives one (task keys of the others unchanged)
+        assert ("temperature_dependence" in dump) == ("temperature_dependence" in path.read_text())
 
 
 @pytest.mark.parametrize(
