@@ -211,6 +211,12 @@ def test_table_and_plot_report_the_paths(done, tmp_path):
     assert not (tmp_path / "fig1.png").exists()  # no heating case: no Fig. 1
     res = cli.invoke(app, ["plot", str(folder), "--out", str(tmp_path / "p")])
     assert res.exit_code == 0 and (tmp_path / "p" / "cycles.png").exists()
+    # one card: its name is said once (the title), not before every legend entry
+    from thermodem.report.cycles_plot import cycles_figure
+
+    _paths, data = cycles_figure(report.load_rows([folder]), tmp_path / "f")
+    assert data["legend"] and not any(t.startswith("paths_small/") for t in data["legend"])
+    assert any(t.startswith("dense (N = ") for t in data["legend"]), data["legend"]
 
 
 def test_realisations_are_averaged_per_segment():
