@@ -32,8 +32,13 @@ class MaterialSpec:
     G_GPa: float
     nu: float
     alpha_per_K: float
-    # a card's material.temperature_dependence (``--card``): G, nu, alpha against dT
-    table: Any = None
+    # the card's MaterialCard (``--card``), whose temperature_dependence table, if any, is used
+    card: Any = None
+
+    @property
+    def table(self) -> Any:
+        """The card's material.temperature_dependence (None: constant properties)."""
+        return None if self.card is None else self.card.temperature_dependence
 
     @property
     def M_Pa(self) -> float:
@@ -172,13 +177,7 @@ def _heated(mat: MaterialSpec, p_T: float, dT: float, M: float, P: float) -> Any
             f"dT = {dT:g} K is outside the card's temperature_dependence.dT_K "
             f"[{t.dT_K[0]:g}, {t.dT_K[-1]:g}] K (the table is not extrapolated)"
         )
-    G = t.value("G_GPa", dT)
-    nu = t.value("nu", dT)
-    M1 = float(theory.material_variable((mat.G_GPa if G is None else G) * 1e9,
-                                        mat.nu if nu is None else nu))  # fmt: skip
-    strain = t.strain(dT)
-    strain = mat.alpha_per_K * dT if strain is None else strain
-    return theory.predict_varying(p_T, strain, M, M1, P)
+    return mat.card.heated_stress(p_T, dT, P)  # as the card's own summaries (T15)
 
 
 def _table_note(t: Any) -> str:
@@ -206,7 +205,7 @@ def card_material(path: Any, clash: dict[str, Any]) -> MaterialSpec:
     m = card.material
     return MaterialSpec(
         name=f"{m.label} (from {path})", G_GPa=m.G_GPa, nu=m.nu, alpha_per_K=m.alpha_per_K,
-        table=m.temperature_dependence,
+        card=m,
     )  # fmt: skip
 
 

@@ -15,6 +15,7 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, model_serializer, model_validator
 
 from thermodem import materials as _materials
+from thermodem import theory
 from thermodem.card._base import NAME_PATTERN, SafeName, _Card, _FieldError
 from thermodem.card.sizes import SizeDistribution
 from thermodem.card.thermal import TemperatureDependence, fill_scalars
@@ -150,13 +151,25 @@ class MaterialCard(_Card):
         T_0 + dT (the same at every dT for constant properties)."""
         from thermodem.dem.state import Material
 
+        values = {k: getattr(self, k) for k in _TABLED}  # G_GPa, nu, alpha_per_K at T_0
         td = self.temperature_dependence
-        G, nu, alpha = self.G_GPa, self.nu, self.alpha_per_K
         if td is not None and dT != 0.0:
-            G = td.value("G_GPa", dT) or G
-            nu = v if (v := td.value("nu", dT)) is not None else nu
-            alpha = v if (v := td.value("alpha_per_K", dT)) is not None else alpha
-        return Material(G=G * 1e9, nu=nu, density=self.density_kg_m3, alpha=alpha)
+            for k in _TABLED:
+                v = td.value(k, dT)
+                values[k] = values[k] if v is None else v
+        return Material(
+            G=values["G_GPa"] * 1e9, nu=values["nu"], density=self.density_kg_m3,
+            alpha=values["alpha_per_K"],
+        )  # fmt: skip
+
+    def heated_stress(self, p_T: float, dT: float, P: float) -> Any:
+        """The analytical stress after heating a state of stress ``p_T`` [Pa] and packing
+        variable ``P`` by ``dT`` [K]: eq. (14), or with a temperature table its generalisation
+        (T15 in docs/theory.md: the integrated strain, the contacts' M at T_0 + dT)."""
+        M0 = float(theory.material_variable(self.G_GPa * 1e9, self.nu))  # eq. (12) at T_0
+        if self.temperature_dependence is None:
+            return theory.predict(p_T, dT, M0, P, self.alpha_per_K)  # eq. (14)
+        return theory.predict_varying(p_T, self.thermal_strain(dT), M0, self.to_material(dT).M, P)
 
 
 # ------------------------------------------------------------------------------------- packing

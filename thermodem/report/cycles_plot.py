@@ -102,9 +102,7 @@ def _plot(data: dict[str, Any]) -> Any:
                 bottom.errorbar(x, y, yerr=[v or 0.0 for v in sd], color=c, marker="o", ms=3,
                                 lw=1.0, capsize=2.5, elinewidth=0.8)  # fmt: skip
         p_text = f"{p_T:g} kPa" if p_T is not None else "?"
-        where = (
-            f"{card}: " if len({c[0] for c in data["columns"]}) > 1 else ""
-        )  # one card: said once
+        where = f"{card}: " if len(cards) > 1 else ""  # one card: said once, in the title
         top.set_title(f"{where}{path} ({boundary.replace('_', ' ')}), p_T = {p_text}", fontsize=8)
         top.set_xlabel("T − T_0 [K]")
         top.set_ylabel(label)

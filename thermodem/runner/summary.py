@@ -44,8 +44,6 @@ def summary_rows(
     (dp_analytical - dp_DEM) / dp_DEM [%] with dp_DEM = p_heated - p_T measured."""
     from thermodem import theory
 
-    M = float(theory.material_variable(card.material.G_GPa * 1e9, card.material.nu))  # eq. (12)
-    alpha = card.material.alpha_per_K
     kinds = {s.name: s.packing.kind for s in card.samples}
     rows: list[dict[str, Any]] = []
     for t in tasks:
@@ -76,12 +74,8 @@ def summary_rows(
                 row["Z_T"] = Z_T
                 row["p_T_stage_kPa"] = parent["observables"]["p_kPa"]
                 P = float(theory.packing_variable(e_T, Z_T))
-                if card.material.temperature_dependent:  # eq. (14) with G, nu, alpha of T
-                    hot = card.material.to_material(t.dT_K)
-                    strain = card.material.thermal_strain(t.dT_K)
-                    pred = theory.predict_varying(p_T, strain, M, hot.M, P)
-                else:
-                    pred = theory.predict(p_T, t.dT_K, M, P, alpha)  # eq. (14), measured state
+                # eq. (14) from the measured state (generalised for a temperature table)
+                pred = card.material.heated_stress(p_T, t.dT_K, P)
                 row["p_analytical_kPa"] = float(pred.p_Pa) / 1e3
                 row["dp_analytical_kPa"] = float(pred.dp_Pa) / 1e3
                 dp = obs["dp_kPa"]

@@ -172,9 +172,10 @@ def realisations(
     kernel_loads: set[str] | frozenset = frozenset(),
 ) -> list[dict[str, Any]]:
     """One dict per seed of a rung's card, in seed order: seed, complete (all four tasks done),
-    wall_s (their sum), steps and particle_steps (time steps of the four, times N), ``kernel_load`` (one of its tasks started its worker by loading or
-    compiling the Numba kernels: its wall time is not the setting's cost; ``kernel_loads`` holds
-    those tasks' keys) and the :data:`QUANTITIES` (missing ones absent)."""
+    wall_s (their sum), steps and particle_steps (time steps of the four, times N),
+    ``kernel_load`` (one of its tasks started its worker by loading or compiling the Numba
+    kernels: its wall time is not the setting's cost; ``kernel_loads`` holds those tasks' keys)
+    and the :data:`QUANTITIES` (missing ones absent)."""
     by_sample: dict[str, dict[str, Any]] = {s.name: {} for s in card.samples}
     for r in rows:
         got = by_sample.get(r["sample"])
