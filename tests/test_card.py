@@ -280,7 +280,16 @@ def test_every_experiment_card_validates(path):
     assert first == "# yaml-language-server: $schema=../schemas/experiment.schema.json"
     card = load_card(path)
     assert card.name == path.stem
-    assert card.material.G_GPa == 29.0 and card.material.alpha_per_K == 9.0e-6
+    if path.stem == "temperature_dependent_steel":  # EN 1993-1-2's carbon steel at 100 C
+        td = card.material.temperature_dependence
+        assert card.material.G_GPa == td.G_GPa[0] == pytest.approx(210.0 / 2.6, abs=5e-3)
+        assert (
+            card.material.alpha_per_K == td.alpha_per_K[0] == pytest.approx(1.2e-5 + 0.8e-8 * 100)
+        )
+        assert td.alpha_per_K[-1] == pytest.approx(1.2e-5 + 0.8e-8 * 150)
+        assert td.G_GPa[-1] == pytest.approx(0.95 * 210.0 / 2.6, abs=5e-3)  # k_E 1 -> 0.9 at 200 C
+    else:  # the paper's glass beads (Table 1)
+        assert card.material.G_GPa == 29.0 and card.material.alpha_per_K == 9.0e-6
 
 
 def test_campaign_cards_follow_the_paper():
@@ -340,7 +349,9 @@ def test_every_model_forbids_extra_keys_and_documents_every_field():
                 for sub in getattr(t, "__args__", ()) + (t,):
                     if isinstance(sub, type) and hasattr(sub, "model_fields"):
                         stack.append(sub)
-    assert len(seen) == 14  # with PathCard, CyclesCard (issue 23), TemperatureDependence (24)
+    assert (
+        len(seen) == 15
+    )  # with PathCard, CyclesCard (issue 23), TemperatureDependence, SpeciesCard (24)
 
 
 def test_validate_imports_neither_numba_nor_h5py():

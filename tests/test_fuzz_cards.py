@@ -101,7 +101,9 @@ def check(text: str) -> None:
     card, problems = card_problems(text, "fuzz.yaml")
     if card is not None:
         assert problems == []
-        assert ExperimentCard.model_validate(card.model_dump()) == card
+        # the dump is the canonical card (a material preset's name is not in it, its values are)
+        dump = card.model_dump()
+        assert ExperimentCard.model_validate(dump).model_dump() == dump
         return
     assert problems, "no card and no problem"
     for p in problems:

@@ -799,6 +799,15 @@ def bench(
             "--repeats", metavar="N", min=1, help="Interleaved rounds (medians are quoted), >= 1."
         ),
     ] = 5,
+    state: Annotated[
+        Path | None,
+        typer.Option(
+            "--state",
+            metavar="SNAPSHOT",
+            help="Time this H5MD snapshot instead of the standard state (figures go to "
+            "results/bench/bench-SNAPSHOT.json, SNAPSHOT the file's name without .h5).",
+        ),
+    ] = None,
 ) -> None:
     """Time the DEM engine (and LAMMPS) on a standard state.
 
@@ -815,6 +824,7 @@ def bench(
     \b
       thermodem bench --steps 2000 --repeats 3
       thermodem bench --threads 1,2 --lammps
+      thermodem bench --threads 1 --lammps --state results/poly_uniform/tasks/KEY.h5
     """
     import json
 
@@ -822,11 +832,15 @@ def bench(
     from thermodem._atomic import atomic_write_bytes
 
     t = [int(v) for v in _floats(threads, "--threads")] if threads else None
-    res = b.main(
-        steps=steps, threads=t, lammps=lammps, lammps_dir=export, jit=jit, repeats=repeats,
-        log=typer.echo,
-    )  # fmt: skip
-    path = b.STANDARD.parent / "bench.json"
+    try:
+        res = b.main(
+            steps=steps, threads=t, lammps=lammps, lammps_dir=export, jit=jit, repeats=repeats,
+            log=typer.echo, state_path=state,
+        )  # fmt: skip
+    except ValueError as exc:  # SnapshotError of --state: the message names the file and field
+        _fail(str(exc))
+    name = "bench.json" if state is None else f"bench-{state.stem}.json"
+    path = b.STANDARD.parent / name
     atomic_write_bytes(path, (json.dumps(res, indent=1, default=float) + "\n").encode())
     typer.echo(f"figures written to {path}")
 

@@ -13,6 +13,7 @@ import numpy as np
 
 from thermodem.dem.state import Material, State
 from thermodem.sizes import Sizes
+from thermodem.species import Mixture
 
 try:  # numba is optional: the RSA kernel falls back to (slow) pure Python without it
     from numba import njit
@@ -343,6 +344,7 @@ def random_packing(
     material: Material | None = None,
     max_attempts: int | None = None,
     sizes: Sizes | None = None,
+    mixture: Mixture | None = None,
 ) -> State:
     """Random sequential addition of non-overlapping spheres in a periodic cube (section 3.1).
 
@@ -365,6 +367,12 @@ def random_packing(
     actual solid volume). Largest first, RSA reaches e = 2.0 for widths R_max/R_min up to at
     least 10 (docs/theory.md, measured at N = 5000).
 
+    ``mixture`` (a :class:`thermodem.species.Mixture`, with ``n_particles``, instead of ``sizes``)
+    makes a sample of several materials: each species' count by its number fraction, its radii
+    from its own distribution (the rng stream: species after species), all placed largest first
+    (ties in species order); the State carries each particle's species and the species'
+    materials (``material`` is then unused).
+
     Candidates are drawn only in subcells (edge ~R_min/2) not yet entirely excluded by a single
     placed sphere, which keeps the acceptance rate up near saturation without biasing the RSA
     statistics. RSA saturates near solid fraction 0.384 (e ~ 1.60): monodisperse targets beyond
@@ -382,6 +390,9 @@ def random_packing(
         raise ValueError("random_packing: give exactly one of n_particles and box_side")
     if sizes is not None and radius_spread != 0.0:
         raise ValueError("random_packing: give radius_spread or sizes, not both")
+    if mixture is not None and (sizes is not None or radius_spread != 0.0 or n_particles is None):
+        raise ValueError("random_packing: a mixture needs n_particles, without sizes or spread")
+    labels = None
     material = material if material is not None else Material()
     rng = np.random.default_rng(seed)
     phi = 1.0 / (1.0 + void_ratio)
@@ -392,11 +403,14 @@ def random_packing(
         if int(n_particles) != n_particles or n_particles < 1:
             raise ValueError(f"random_packing: n_particles must be >= 1, got {n_particles!r}")
         n = int(n_particles)
-        if sizes is not None:
+        if mixture is not None:
+            radii, labels = mixture.sample(rng, n)
+            poly = bool(radii.min() < radii.max())
+        elif sizes is not None:
             radii = sizes.sample(rng, n)
         else:
             radii = rng.uniform(lo_r, hi_r, size=n) if poly else np.full(n, float(radius))
-        mono = not poly and sizes is None
+        mono = not poly and sizes is None and mixture is None
         v_solid = n * _sphere_volume(radius) if mono else float(np.sum(_sphere_volume(radii)))
         side = (v_solid * (1.0 + void_ratio)) ** (1.0 / 3.0)
     else:
@@ -430,7 +444,10 @@ def random_packing(
                 f"random_packing: a {side} m cube at e = {void_ratio} holds no sphere of R = {radius}"
             )
 
-    if poly:  # largest first: the usual polydisperse RSA order (a big sphere late rarely fits)
+    if labels is not None and poly:  # largest first, ties in species order
+        first = np.lexsort((labels, -radii))
+        radii, labels = radii[first].copy(), labels[first].copy()
+    elif poly:  # largest first: the usual polydisperse RSA order (a big sphere late rarely fits)
         radii = np.sort(radii)[::-1].copy()
     rmax = float(np.max(radii))
     if side < 4.0 * rmax:
@@ -475,5 +492,13 @@ def random_packing(
         )
         used += int(k)
 
-    st = State(x=x, radius0=radii, box=np.full(3, side), material=material)
+    mats = None
+    if mixture is not None:
+        mats = tuple(
+            Material(G=z.G, nu=z.nu, density=z.density, alpha=z.alpha) for z in mixture.species
+        )
+    st = State(
+        x=x, radius0=radii, box=np.full(3, side), material=material, species=labels,
+        materials=mats,
+    )  # fmt: skip
     return st.reordered(spatial_order(st))

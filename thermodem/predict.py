@@ -34,6 +34,8 @@ class MaterialSpec:
     alpha_per_K: float
     # the card's MaterialCard (``--card``), whose temperature_dependence table, if any, is used
     card: Any = None
+    # a card's mixture (``--card`` with species: thermodem.species.Mixture), predicted by T28
+    mixture: Any = None
 
     @property
     def table(self) -> Any:
@@ -168,7 +170,13 @@ def forward(
 
 
 def _heated(mat: MaterialSpec, p_T: float, dT: float, M: float, P: float) -> Any:
-    """Eq. (14), or with a temperature table its generalisation (docs/theory.md, T15)."""
+    """Eq. (14), or with a temperature table its generalisation (docs/theory.md, T15), or for a
+    mixture T28 (theory_mix, equal contact forces)."""
+    if mat.mixture is not None:
+        from thermodem import theory_mix
+        from thermodem.generalise import MIXTURE_OVERLAP
+
+        return theory_mix.predict_mix(p_T, dT, P, mat.mixture.components(), overlap=MIXTURE_OVERLAP)
     if mat.table is None:
         return theory.predict(p_T, dT, M, P, mat.alpha_per_K)  # eq. (14)
     t = mat.table
@@ -180,33 +188,23 @@ def _heated(mat: MaterialSpec, p_T: float, dT: float, M: float, P: float) -> Any
     return mat.card.heated_stress(p_T, dT, P)  # as the card's own summaries (T15)
 
 
-def _table_note(t: Any) -> str:
-    """The line under the title for a temperature table: what changes, and the source."""
-    given = [n for n, v in (("G", t.G_GPa), ("nu", t.nu), ("alpha", t.alpha_per_K)) if v]
-    src = f"; source: {t.source}" if t.source else ""
-    return (
-        f" at T_0; {', '.join(given)} from its table over dT {t.dT_K[0]:g} to {t.dT_K[-1]:g} K "
-        f"(eq. 14 generalised, docs/theory.md T15){src}"
-    )
-
-
 def card_material(path: Any, clash: dict[str, Any]) -> MaterialSpec:
-    """``--card``: the material of an experiment card (its temperature_dependence included);
-    ``clash``: the material options also given (an error: the card's material is the whole)."""
-    given = [k for k, v in clash.items() if v is not None]
-    if given:
-        raise ValueError(f"--card gives the material: drop {', '.join(given)}")
-    from thermodem.card import CardError, load_card
+    """``--card``: the material of an experiment card (see :mod:`thermodem.predict_card`)."""
+    from thermodem.predict_card import card_material as load
 
-    try:
-        card = load_card(path)
-    except CardError as exc:
-        raise ValueError(str(exc)) from None
-    m = card.material
-    return MaterialSpec(
-        name=f"{m.label} (from {path})", G_GPa=m.G_GPa, nu=m.nu, alpha_per_K=m.alpha_per_K,
-        card=m,
-    )  # fmt: skip
+    return load(path, clash)
+
+
+def _mix() -> Any:
+    from thermodem import predict_mix
+
+    return predict_mix
+
+
+def _table_note(t: Any) -> str:
+    from thermodem.predict_card import table_note
+
+    return table_note(t)
 
 
 def inverse(
@@ -262,7 +260,8 @@ def as_json_payload(
             "alpha_per_K": mat.alpha_per_K,
             "M_GPa": mat.M_Pa / 1e9,
         }
-        | ({"temperature_dependence": mat.table.model_dump()} if mat.table is not None else {}),
+        | ({"temperature_dependence": mat.table.model_dump()} if mat.table is not None else {})
+        | ({"species": _mix().species_json(mat.mixture)} if mat.mixture is not None else {}),
         "results": rows,
     }
 
@@ -291,9 +290,15 @@ def render(
         what = "dp = p_{T+dT} - p_T [kPa] (eq. 14, centres fixed)"
     else:
         what = "p_{T+dT} [kPa] after heating by dT (eq. 14, centres fixed)"
+    props = (
+        f"M = {mat.G_GPa:.5g} GPa, alpha = {mat.alpha_per_K:.4g} 1/K"
+        if mat.mixture is not None
+        else f"G = {mat.G_GPa:g} GPa, nu = {mat.nu:g}, alpha = {mat.alpha_per_K:g} 1/K"
+    )
     heading = Text(
-        f"{what}\n{mat.name}: G = {mat.G_GPa:g} GPa, nu = {mat.nu:g}, alpha = {mat.alpha_per_K:g} 1/K"
+        f"{what}\n{mat.name}: {props}"
         + (_table_note(mat.table) if mat.table is not None else "")
+        + (_mix().mixture_note(mat.mixture) if mat.mixture is not None else "")
     )
     table = Table()
     table.add_column(Text("p_T [kPa]"), justify="right")
@@ -423,9 +428,9 @@ def command(
     if card is not None:
         mat = card_material(card, {"--material": material_name, "--G": G_GPa, "--nu": nu,
                                    "--alpha": alpha})  # fmt: skip
-        if targets_kPa is not None and mat.table is not None:
-            raise ValueError("--target with a temperature-dependent material is not supported: "
-                             "give --dT")  # fmt: skip
+        if targets_kPa is not None and (mat.table is not None or mat.mixture is not None):
+            raise ValueError("--target with a temperature-dependent material or a mixture is "
+                             "not supported: give --dT")  # fmt: skip
     else:
         mat = material(material_name, G_GPa, nu, alpha)
     packs = packings(packing_names, e, Z)
@@ -476,11 +481,13 @@ def from_packing(
     dTs = DEFAULT_DT_K if dT_K is None else dT_K
     src = bd.load(path, material_name, G_GPa, nu, alpha)
     result = bd.error_budget(src.state, dTs, src.material)
-    gen = []
-    if not result.packing.monodisperse:  # the generalised eq. (14) beside the four steps
-        from thermodem import predict_sizes
-
-        gen = predict_sizes.budget_lines(result, src.state)
+    gen, lines = [], None
+    if src.state.mixed:  # a mixture: its generalised eq. (14) beside the four steps
+        from thermodem import predict_mix as lines
+    elif not result.packing.monodisperse:  # a size distribution: T8 and T11 beside them
+        from thermodem import predict_sizes as lines
+    if lines is not None:
+        gen = lines.budget_lines(result, src.state)
     if as_json:
         payload = bd.as_json(src, result)
         if gen:
@@ -491,9 +498,7 @@ def from_packing(
         return Output(table)
     from rich.console import Group
 
-    from thermodem import predict_sizes
-
-    return Output(Group(table, predict_sizes.render_budget(gen, 3 if digits is None else digits)))
+    return Output(Group(table, lines.render_budget(gen, 3 if digits is None else digits)))
 
 
 class _CallableModule(types.ModuleType):

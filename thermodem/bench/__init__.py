@@ -95,6 +95,16 @@ def standard_state(path: Path = STANDARD, log=print):
     return res.state, res.history
 
 
+def snapshot_state(path: Path):
+    """(State, ContactHistory) of any H5MD snapshot (``bench --state``), in spatial order."""
+    from thermodem.packing import spatial_order
+    from thermodem.snapshot import read_snapshot
+
+    st, hist, _, _ = read_snapshot(path)
+    order = spatial_order(st)
+    return st.reordered(order), hist.reordered(order)
+
+
 def held_engine(state, history, threads: int):
     """An engine on a copy of the standard state as it is timed: held, mu = 0.35, no damping,
     warmed up by 50 steps (kernels from the cache, data in the caches)."""
@@ -125,6 +135,7 @@ def time_engine(state, history, threads: int, steps: int, repeats: int = 3) -> d
         "particle_steps_per_s": st.n * steps / wall,
         "rebuilds": eng.rebuilds - r0,
         "pairs": int(eng.pi.size),
+        "pair_steps_per_s": int(eng.pi.size) * steps / wall,  # listed pairs x steps
         "contacts": m["n_contacts"],
         "dt_s": eng.dt,
         "skin_m": eng.skin,
@@ -257,6 +268,7 @@ def main(
     jit: bool = True,
     repeats: int = 5,
     log=print,
+    state_path: Path | None = None,
 ) -> dict:
     """Time the engine (and LAMMPS) in ``repeats`` interleaved rounds: on a shared machine the
     load drifts, so every round runs each configuration once, and the figures are medians over
@@ -265,9 +277,18 @@ def main(
 
     from thermodem import __version__
 
-    state, history = standard_state(log=log)
+    if state_path is None:
+        state, history = standard_state(log=log)
+    else:
+        state, history = snapshot_state(state_path)
+        r = state.radius
+        log(
+            f"state: {state_path} ({state.n} spheres, R {r.min() * 1e3:.4g}-{r.max() * 1e3:.4g} "
+            f"mm, {len(state.species_materials)} material(s))"
+        )
     threads = threads or sorted({1, numba.config.NUMBA_NUM_THREADS})
     out: dict = {"thermodem": __version__, "n": state.n, "steps": steps, "repeats": repeats}
+    out["state"] = "standard" if state_path is None else str(state_path)
     out["host"] = host_info()
     h = out["host"]
     log(
@@ -277,7 +298,8 @@ def main(
     out.update(runs=[], rounds=[])
     script = None
     if lammps or lammps_dir:
-        d = lammps_dir or Path("results") / "bench" / "lammps"
+        tag = "" if state_path is None else f"-{Path(state_path).stem}"
+        d = lammps_dir or Path("results") / "bench" / f"lammps{tag}"
         probe = time_engine(state, history, threads[0], 10, repeats=1)  # LAMMPS gets its dt, skin
         script = export_lammps(state, d, probe["dt_s"], steps, probe["skin_m"])
         log(f"LAMMPS data file and input written to {d}")
@@ -325,12 +347,17 @@ def main(
     for t in threads:
         wall = median_of(f"thermodem_{t}")
         r = {**last[t], "wall_s": wall, "walls_s": [x[f"thermodem_{t}"] for x in out["rounds"]]}
-        r.update(steps_per_s=steps / wall, particle_steps_per_s=state.n * steps / wall)
+        r.update(
+            steps_per_s=steps / wall,
+            particle_steps_per_s=state.n * steps / wall,
+            pair_steps_per_s=r["pairs"] * steps / wall,
+        )
         out["runs"].append(r)
         log(
             f"thermodem {t} thread(s): {r['particle_steps_per_s'] / 1e6:.2f} M particle-steps/s, "
-            f"{r['steps_per_s']:.0f} steps/s, rebuilds {r['rebuilds']}, pairs {r['pairs']}, "
-            f"contacts {r['contacts']} (median of {repeats} rounds)"
+            f"{r['steps_per_s']:.0f} steps/s, {r['pairs'] * steps / wall / 1e6:.2f} M pair-steps/s, "
+            f"rebuilds {r['rebuilds']}, pairs {r['pairs']}, contacts {r['contacts']} (median of "
+            f"{repeats} rounds)"
         )
     compared = []  # (num, den) of the thermodem ratios quoted, for the fastest rounds below
     if len(threads) > 1:

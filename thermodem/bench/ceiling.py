@@ -29,7 +29,7 @@ from thermodem.dem.contact import pair_block
 
 @njit(cache=True, parallel=True)
 def _private_passes(
-    nt, reps, hi, x, v, omega, r, box, edot, pi, pj, jt, ft, acc, pf, pkn, E_star, G_star, mu,
+    nt, reps, hi, x, v, omega, r, box, edot, pi, pj, jt, ft, acc, pf, pkn, sp, mod, mu,
     mass, clk,
 ):  # fmt: skip
     for t in prange(nt):
@@ -37,7 +37,7 @@ def _private_passes(
         for _ in range(reps):
             pair_block(
                 np.uint64(0), hi, x, v, omega, r, box, edot, pi, pj, jt, ft[t], acc[t], pf[t],
-                pkn[t], E_star, G_star, mu, 0.0, 0.0, 0.0, mass, False,
+                pkn[t], sp, mod, mu, 0.0, 0.0, 0.0, mass, False,
             )  # fmt: skip
         clk[t] = cycles() - c0
 
@@ -61,7 +61,7 @@ class Ceiling:
             np.zeros((nt, 3 * k)),
             np.zeros((nt, k)),
         )
-        self._law = (engine.E_star, engine.G_star, engine._mu_kernel, engine.mass)
+        self._law = (engine.sp, engine.mod, engine._mu_kernel, engine.mass)
         self.run(1, 1)  # compile (or load from the cache) before anything is timed
 
     def run(self, threads: int, reps: int) -> np.ndarray:

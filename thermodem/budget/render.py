@@ -90,6 +90,7 @@ def as_json(src: Source, b: Budget) -> dict[str, Any]:
             "nu": m.nu,
             "alpha_per_K": m.alpha,
             "M_GPa": m.G / (1.0 - m.nu) / 1e9,
+            **({"species": _species(src.state)} if src.state.mixed else {}),
         },
         "packing": {
             "n_particles": pk.n_particles,
@@ -140,8 +141,7 @@ def render(src: Source, b: Budget, digits: int = 3) -> Any:
         f"N = {pk.n_particles}, {pk.n_contacts} contacts, Z = {pk.Z:.4g}, e = {pk.e:.4f}, "
         f"{radius}\n"
         f"p_T = {pk.p_T_Pa / 1e3:.{digits}f} kPa (virial), mean overlap/R = "
-        f"{pk.mean_overlap_over_R:.3g}\n"
-        f"{src.material_name}: G = {m.G / 1e9:g} GPa, nu = {m.nu:g}, alpha = {m.alpha:g} 1/K"
+        f"{pk.mean_overlap_over_R:.3g}\n" + _material_line(src, m)
     )
     table = Table()
     for name, just in (
@@ -188,3 +188,36 @@ def render(src: Source, b: Budget, digits: int = 3) -> Any:
     if notes:
         parts.append(Text("\n".join(notes)))
     return Group(*parts)
+
+
+def _species(state: Any) -> list[dict[str, Any]]:
+    """A mixture's species: index, particles, solid-volume fraction, G, nu, alpha."""
+    import numpy as np
+
+    v = np.bincount(state.species, weights=state.radius0**3, minlength=len(state.materials))
+    n = np.bincount(state.species, minlength=len(state.materials))
+    return [
+        {
+            "species": k,
+            "particles": int(n[k]),
+            "volume_fraction": float(v[k] / v.sum()),
+            "G_GPa": mk.G / 1e9,
+            "nu": mk.nu,
+            "alpha_per_K": mk.alpha,
+        }
+        for k, mk in enumerate(state.materials)
+    ]
+
+
+def _material_line(src: Any, m: Any) -> str:
+    """The heading's material line; a mixture's species, one each (step 1: their means)."""
+    if not src.state.mixed:
+        return f"{src.material_name}: G = {m.G / 1e9:g} GPa, nu = {m.nu:g}, alpha = {m.alpha:g} 1/K"
+    lines = [f"{src.material_name} (step 1: eq. 14 with solid-volume means, eq. T26):"]
+    for q in _species(src.state):
+        lines.append(
+            f"  species {q['species']}: {q['particles']} particles, volume fraction "
+            f"{q['volume_fraction']:.4f}, G = {q['G_GPa']:g} GPa, nu = {q['nu']:g}, "
+            f"alpha = {q['alpha_per_K']:g} 1/K"
+        )
+    return "\n".join(lines)

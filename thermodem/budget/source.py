@@ -79,6 +79,8 @@ def load(
     else:
         state = snapshot.read_lammps_data(p)
         fmt, recorded, from_file = "lammps-data", {}, False
+    if state.mixed:
+        return _mixture_source(p, fmt, state, recorded, material, overrides)
     if from_file and material is None:
         m = state.material
         spec = pr.MaterialSpec(
@@ -116,5 +118,24 @@ def load(
         material=base,
         material_name=spec.name,
         material_origin=origin,
+        recorded=recorded,
+    )
+
+
+def _mixture_source(p, fmt, state, recorded, material, overrides) -> Source:
+    """A mixture's snapshot: its species' materials come from the file, never from options."""
+    if material is not None or overrides:
+        given = ["--material"] * (material is not None) + [f"--{k}" for k in overrides]
+        raise BudgetError(
+            f"{p} is a mixture of {len(state.materials)} materials (its species' G, nu, alpha "
+            f"are in the file): drop {', '.join(given)}"
+        )
+    return Source(
+        path=p,
+        format=fmt,
+        state=state,
+        material=state.material,
+        material_name=f"mixture of {len(state.materials)} species, from the snapshot",
+        material_origin="file",
         recorded=recorded,
     )

@@ -39,7 +39,7 @@ import numpy as np
 
 from thermodem import theory
 from thermodem.budget.pairs import Pairs, hertz, near_pairs
-from thermodem.dem.state import Material, State
+from thermodem.dem.state import Material, State, pair_moduli
 
 # = thermodem.dem.engine.HERTZ_OVERLAP_WARN (max overlap / R*); tests keep the two equal. Not
 # imported from there: this module stays free of numba.
@@ -151,6 +151,7 @@ class _AtT:
     n_c: int
     p_T: float  # Love-Weber virial at T [Pa]
     P: float | None  # eq. (13), None where undefined
+    E: float | np.ndarray  # E* of the near pairs (one value for one material)
 
 
 def _check_dTs(dT_K: list[float], alpha: float) -> list[float]:
@@ -163,13 +164,52 @@ def _check_dTs(dT_K: list[float], alpha: float) -> list[float]:
     return dTs
 
 
+class _Law:
+    """The contact law's material side: E* of every near pair and each particle's alpha (one
+    material: scalars; a mixture: E* per pair from `pair_moduli`, alpha per particle), and the
+    (M, alpha) of step 1's eq. (14): the material's, or a mixture's solid-volume means."""
+
+    def __init__(self, state: State, mat: Material) -> None:
+        self.mixed = state.mixed
+        if not self.mixed:
+            self.E = float(theory.material_variable(mat.G, mat.nu))  # eq. (12): like spheres
+            self.alpha = float(mat.alpha)
+            self.eq14 = (self.E, self.alpha)
+            return
+        mats = state.materials
+        sp = state.species
+        self.sp = sp
+        self.G = np.array([m.G for m in mats])
+        self.nu = np.array([m.nu for m in mats])
+        self.M = self.G / (1.0 - self.nu)
+        a = np.array([m.alpha for m in mats])
+        self.alpha = a[sp]  # per particle
+        v = np.bincount(
+            sp, weights=np.asarray(state.radius0, dtype=np.float64) ** 3, minlength=a.size
+        )
+        phi = v / v.sum()  # solid-volume fractions (eq. T26)
+        self.eq14 = (float(np.sum(phi * self.M)), float(np.sum(phi * a)))
+
+    def E_pairs(self, i: np.ndarray, j: np.ndarray) -> float | np.ndarray:
+        if not self.mixed:
+            return self.E
+        si, sj = self.sp[i], self.sp[j]
+        e, _ = pair_moduli(self.G[si], self.nu[si], self.G[sj], self.nu[sj])
+        return np.where(si == sj, self.M[si], e)  # like pairs: M exactly, as the engine
+
+    @property
+    def alpha_max(self) -> float:
+        return float(np.max(np.abs(self.alpha)))
+
+
 def _packing_at_T(
-    state: State, r: np.ndarray, E_star: float, reach: float
+    state: State, r: np.ndarray, law: _Law, reach: float
 ) -> tuple[PackingSummary, _AtT]:
     """The packing as found: its contacts, virial p_T, e, Z and eq. (13)'s P."""
     n = r.shape[0]
     volume = state.volume
     pairs = near_pairs(state.x, r, state.box, reach)
+    E_star = law.E_pairs(pairs.i, pairs.j)
     ri, rj, dist = r[pairs.i], r[pairs.j], pairs.dist
     rsum = ri + rj  # 2R of eq. (2), per contact
     rstar = ri * rj / rsum
@@ -198,20 +238,20 @@ def _packing_at_T(
     # eq. (13); undefined without contacts, or when overlaps are so large that the solid volume
     # (counted without subtracting them) fills the cell: e <= 0
     P = float(theory.packing_variable(e, Z)) if n_c and e > 0.0 else None
-    return summary, _AtT(pairs=pairs, rsum=rsum, at_T=at_T, n_c=n_c, p_T=p_T, P=P)
+    return summary, _AtT(pairs=pairs, rsum=rsum, at_T=at_T, n_c=n_c, p_T=p_T, P=P, E=E_star)
 
 
-def _row(a: _AtT, r: np.ndarray, t: float, E_star: float, alpha: float, volume: float) -> BudgetRow:
+def _row(a: _AtT, r: np.ndarray, t: float, law: _Law, volume: float) -> BudgetRow:
     """The four steps at one dT."""
     pairs, rsum, at_T, p_T = a.pairs, a.rsum, a.at_T, a.p_T
     dist = pairs.dist
-    rh = r * (1.0 + alpha * t)  # eq. (7), as protocol.heat computes it
-    delta, f = hertz(rh[pairs.i], rh[pairs.j], dist, E_star)  # eq. (8)-(9) per contact
+    rh = r * (1.0 + law.alpha * t)  # eq. (7), as protocol.heat computes it
+    delta, f = hertz(rh[pairs.i], rh[pairs.j], dist, a.E)  # eq. (8)-(9) per contact
     closed = delta > 0.0
     kept = closed & at_T
     new = closed & ~at_T
     if a.P is not None:
-        hs = theory.predict(p_T, t, float(E_star), a.P, alpha)  # eq. (14)
+        hs = theory.predict(p_T, t, law.eq14[0], a.P, law.eq14[1])  # eq. (14) (mean values)
         p1: float | None = float(hs.p_Pa)
         open1 = bool(hs.contacts_open)
     else:
@@ -242,13 +282,14 @@ def _row(a: _AtT, r: np.ndarray, t: float, E_star: float, alpha: float, volume: 
 def error_budget(state: State, dT_K: list[float], material: Material | None = None) -> Budget:
     """The four-step budget of eq. (14) for ``state`` (positions, current radii, box) at each dT [K].
 
-    ``material`` (G, nu, alpha) defaults to ``state.material``. No dynamics: positions stay fixed."""
+    ``material`` (G, nu, alpha) defaults to ``state.material``. A mixture (``state.mixed``) uses
+    its species' materials: E* per pair (`pair_moduli`), alpha per particle, and step 1 is eq. (14)
+    with the solid-volume means of M and alpha (eq. T26). No dynamics: positions stay fixed."""
     mat = material if material is not None else state.material
-    E_star = theory.material_variable(mat.G, mat.nu)  # eq. (12): E* of like spheres
-    alpha = float(mat.alpha)
-    dTs = _check_dTs(dT_K, alpha)
+    law = _Law(state, mat)
+    dTs = _check_dTs(dT_K, law.alpha_max)
     r = np.asarray(state.radius, dtype=np.float64)
-    reach = max([1.0] + [1.0 + alpha * t for t in dTs])
-    summary, at_T = _packing_at_T(state, r, E_star, reach)
-    rows = [_row(at_T, r, t, E_star, alpha, state.volume) for t in dTs]
+    reach = max([1.0] + [1.0 + float(np.max(law.alpha * t)) for t in dTs])  # the fastest growth
+    summary, at_T = _packing_at_T(state, r, law, reach)
+    rows = [_row(at_T, r, t, law, state.volume) for t in dTs]
     return Budget(packing=summary, material=mat, rows=rows)

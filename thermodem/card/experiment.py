@@ -123,6 +123,30 @@ def cross_problems(data: Any) -> list[tuple[tuple[str | int, ...], str]]:
         )
     out += _path_problems(paths if isinstance(paths, list) else [], alpha)
     out += _table_problems(material, dT, paths)
+    out += _mixture_problems(samples if isinstance(samples, list) else [], material, paths)
+    return out
+
+
+def _mixture_problems(
+    samples: list[Any], material: Any, paths: Any
+) -> list[tuple[tuple[str | int, ...], str]]:
+    """A mixture (a sample with species) heats by its species' constant alpha: not with temperature
+    paths, nor with a temperature_dependence of the card's material, in this version (raw data)."""
+    table = isinstance(material, dict) and material.get("temperature_dependence") is not None
+    out: list[tuple[tuple[str | int, ...], str]] = []
+    for i, s in enumerate(samples):
+        pk = s.get("packing") if isinstance(s, dict) else None
+        if not (isinstance(pk, dict) and pk.get("species")):
+            continue
+        if paths:
+            why = "a mixture (species) is heated by single changes only in this version, not paths"
+            out.append((("samples", i, "packing", "species"), why))
+        if table:
+            why = (
+                "a mixture's species have constant properties: material.temperature_dependence "
+                "cannot apply to it"
+            )
+            out.append((("samples", i, "packing", "species"), why))
     return out
 
 

@@ -199,6 +199,47 @@ class LatticePacking(_Card):
         return (4 if self.kind == "fcc" else 1) * self.cells**3
 
 
+class SpeciesCard(_Card):
+    """One material of a mixture: its name, material, share of the sample and (optionally) sizes.
+
+    ``fraction`` is of the particles by number or of the solid volume, as the packing's
+    ``species_fraction_by`` says; the fractions of a packing's species sum to 1."""
+
+    name: SafeName = Field(
+        pattern=NAME_PATTERN, description="Species name (letters, digits, '_', '.', '-'); unique."
+    )
+    material: MaterialCard = Field(
+        description="The species' material: a library name (thermodem predict --material list) "
+        "or {preset: NAME, G_GPa: ..., nu: ..., density_kg_m3: ..., alpha_per_K: ...}; constant "
+        "properties (no temperature_dependence in a mixture)."
+    )
+    fraction: float = Field(
+        gt=0, le=1, description="Share of the sample (0, 1], by number or by solid volume."
+    )
+    size_distribution: SizeDistribution | None = Field(
+        None,
+        description="The species' radii (as the packing's size_distribution); unset: the "
+        "packing's radius_mm, one size.",
+    )
+
+    @model_serializer(mode="wrap")
+    def _drop_unset_sizes(self, handler: Any) -> dict[str, Any]:
+        out = handler(self)
+        if out.get("size_distribution", 0) is None:
+            del out["size_distribution"]
+        return out
+
+    @model_validator(mode="after")
+    def _constant_properties(self) -> SpeciesCard:
+        if self.material.temperature_dependence is not None:
+            raise _FieldError(
+                ("material", "temperature_dependence"),
+                "a mixture's species have constant properties: temperature_dependence is for "
+                "one-material samples",
+            )
+        return self
+
+
 class RandomPacking(_Card):
     """Random sequential addition in a periodic cube to ``initial_void_ratio`` (section 3.1).
 
@@ -253,11 +294,28 @@ class RandomPacking(_Card):
         "number|volume|mass} (docs/theory.md); unset: radius_mm and radius_spread.",
     )
 
+    species: list[SpeciesCard] | None = Field(
+        None,
+        min_length=2,
+        max_length=16,
+        description="A mixture of materials: two or more species, each {name, material, fraction, "
+        "size_distribution?}; the experiment's material is then not used for the particles. "
+        "Needs n_particles; not with radius_spread or the packing's own size_distribution.",
+    )
+    species_fraction_by: Literal["number", "volume"] = Field(
+        "number",
+        description="What the species' fractions count: 'number' of particles or solid 'volume'.",
+    )
+
     @model_serializer(mode="wrap")
     def _drop_unset_sizes(self, handler: Any) -> dict[str, Any]:
         out = handler(self)
         if out.get("size_distribution", 0) is None:
             del out["size_distribution"]  # older cards' dumps (and task keys) unchanged
+        if out.get("species", 0) is None:
+            del out["species"]
+            if out.get("species_fraction_by") == "number":
+                del out["species_fraction_by"]
         return out
 
     @model_validator(mode="after")
@@ -267,8 +325,75 @@ class RandomPacking(_Card):
             raise ValueError(f"give exactly one of n_particles and box_side_mm ({both} given)")
         if self.size_distribution is not None:
             self._mean_from_sizes()
+        if self.species is not None:
+            self._check_species()
         self._check_reachable()
         return self
+
+    def _check_species(self) -> None:
+        """A mixture: n_particles, unique names, fractions summing to 1; radius_mm := the
+        species' number-mean radius when every species has its size_distribution."""
+        for name in ("box_side_mm", "size_distribution"):
+            if getattr(self, name) is not None:
+                raise _FieldError(
+                    (name,), "a mixture (species) needs n_particles and per-species sizes"
+                )
+        if self.radius_spread != 0.0:
+            raise _FieldError(("radius_spread",), "not with species: give their size_distribution")
+        names = [sp.name for sp in self.species]
+        for k, name in enumerate(names):
+            if name in names[:k]:
+                raise _FieldError(("species", k, "name"), f"species name {name!r} repeated")
+        total = sum(sp.fraction for sp in self.species)
+        if not math.isclose(total, 1.0, rel_tol=0.0, abs_tol=1e-6):
+            raise _FieldError(("species",), f"the species' fractions sum to {total:.9g}, not 1")
+        mix = self.mixture
+        mean_mm = mix.mean * 1e3
+        sized = all(sp.size_distribution is not None for sp in self.species)
+        if (
+            sized
+            and "radius_mm" in self.model_fields_set
+            and not math.isclose(self.radius_mm, mean_mm, rel_tol=1e-9)
+        ):
+            raise _FieldError(
+                ("radius_mm",),
+                f"radius_mm = {self.radius_mm:g} differs from the species' number-mean radius "
+                f"{mean_mm:.6g} mm: leave radius_mm out (every species has its size_distribution)",
+            )
+        if sized:  # else radius_mm is the radius of the species without a size_distribution
+            self.radius_mm = mean_mm
+
+    @property
+    def mixture(self) -> Any:
+        """The ``thermodem.species.Mixture`` of ``species`` (number fractions), or None."""
+        if self.species is None:
+            return None
+        from thermodem.species import Mixture, Species, number_fractions, one_size
+
+        sizes = [
+            one_size(self.radius_mm * 1e-3)
+            if sp.size_distribution is None
+            else sp.size_distribution.to_sizes()
+            for sp in self.species
+        ]
+        x = [sp.fraction for sp in self.species]
+        if self.species_fraction_by == "volume":
+            x = number_fractions(x, [z.mean_volume() for z in sizes])
+        x = [float(v) / float(sum(x)) for v in x]
+        return Mixture(
+            tuple(
+                Species(
+                    sp.name,
+                    sp.material.G_GPa * 1e9,
+                    sp.material.nu,
+                    sp.material.density_kg_m3,
+                    sp.material.alpha_per_K,
+                    z,
+                    xs,
+                )
+                for sp, z, xs in zip(self.species, sizes, x, strict=True)
+            )
+        )
 
     def _mean_from_sizes(self) -> None:
         """radius_mm := the distribution's number-mean radius (refused if given otherwise)."""
@@ -301,7 +426,7 @@ class RandomPacking(_Card):
         v_mean = (
             (4.0 / 3.0) * math.pi * r**3 * (1.0 + self.radius_spread**2)
         )  # E[r^3] of U(R(1 +- s))
-        sizes = self.sizes
+        sizes = self.sizes if self.species is None else self.mixture
         if sizes is not None:
             r_max, v_mean = sizes.r_max, sizes.mean_volume()
         e = self.initial_void_ratio
@@ -326,7 +451,7 @@ class RandomPacking(_Card):
                 f"the box side ({side * 1e3:.4g} mm) is below two diameters (4 R_max = "
                 f"{4e3 * r_max:.4g} mm); the minimum image needs more particles or a looser e",
             )
-        mono = self.radius_spread == 0.0 and (sizes is None or sizes.width == 1.0)
+        mono = self.radius_spread == 0.0 and (sizes is None or sizes.r_max == sizes.r_min)
         if mono and n * v_mean / side**3 > RSA_JAMMING_FRACTION:
             raise _FieldError(
                 ("initial_void_ratio",),

@@ -7,6 +7,12 @@ The tangential *force* is stored and incremented (dF_t = k_t v_t dt), rotated in
 tangent plane every step, and capped at mu F_n: a change of overlap (heating!) changes k_t but
 never rescales the stored force.
 
+The constants (4/3) E*, 2 E*, 8 G* come as a table ``mod`` over species pairs (S, S, 3:
+`State.moduli`) with each particle's species ``sp``. One material (S = 1): the loop reads the
+table once, before it, exactly as scalars (the same bits and speed as before species existed). A
+mixture: each contact reads its pair's row; unlike spheres take E* and G* from
+`state.pair_moduli` (Hertz and Mindlin for two materials).
+
 Deterministic parallelism without a per-pair force array: the pairs (CSR by i) are cut into a
 fixed number of *blocks* of consecutive rows (`neighbors.block_layout`; the number depends on the
 list, never on the thread count). A block owns its rows' particles and adds their forces in place;
@@ -53,7 +59,7 @@ def _add6(a, row, f0, f1, f2, t0, t1, t2):
 @njit(cache=True, parallel=True)
 def pair_forces(
     bp, bk, bs, x, v, omega, r, box, edot, pi, pj, jt, ft, acc, pf, pkn,
-    E_star, G_star, mu, dt, damp_n, damp_t, mass, store, cut, clk,
+    sp, mod, mu, dt, damp_n, damp_t, mass, store, cut, clk,
 ):  # fmt: skip
     """Forces of every listed pair, block by block: block b owns particles bp[b]..bp[b+1]-1
     (rows of ``acc``, N + N_slot x 6: force, torque), pairs bk[b]..bk[b+1]-1 and slot rows
@@ -78,7 +84,7 @@ def pair_forces(
                     acc[s, a] = 0.0
             pair_block(
                 bk[b], bk[b + 1], x.reshape(-1), v.reshape(-1), omega.reshape(-1), r, box, edot,
-                pi, pj, jt, ft.reshape(-1), acc.reshape(-1), pf.reshape(-1), pkn, E_star, G_star,
+                pi, pj, jt, ft.reshape(-1), acc.reshape(-1), pf.reshape(-1), pkn, sp, mod,
                 mu, dt, damp_n, damp_t, mass, store,
             )  # fmt: skip
         clk[0, t] = cycles() - c0
@@ -87,13 +93,13 @@ def pair_forces(
 @njit(cache=True)
 def pair_forces_stored(
     bp, bk, bs, x, v, omega, r, box, edot, pi, pj, jt, ft, acc, pf, pkn,
-    E_star, G_star, mu, dt, damp_n, damp_t, mass, cut, clk,
+    sp, mod, mu, dt, damp_n, damp_t, mass, cut, clk,
 ):  # fmt: skip
     """`pair_forces` with ``store`` (for calls from Python): the literal flag selects the same
     compiled kernel as the stepping loop's last step (``store`` is a compile-time constant)."""
     pair_forces(
         bp, bk, bs, x, v, omega, r, box, edot, pi, pj, jt, ft, acc, pf, pkn,
-        E_star, G_star, mu, dt, damp_n, damp_t, mass, True, cut, clk,
+        sp, mod, mu, dt, damp_n, damp_t, mass, True, cut, clk,
     )  # fmt: skip
 
 
@@ -133,7 +139,7 @@ def _geometry(k, x, r, pi, pj, L0, L1, L2):
 @njit(cache=True, fastmath=FASTMATH)
 def pair_block(
     lo, hi, x, v, omega, r, box, edot, pi, pj, jt, ft, acc, pf, pkn,
-    E_star, G_star, mu, dt, damp_n, damp_t, mass, store,
+    sp, mod, mu, dt, damp_n, damp_t, mass, store,
 ):  # fmt: skip
     """Pairs lo..hi-1 of one block, serially (a plain loop: LLVM optimises it far better than a
     prange body); i is always owned by the block, j's row ``jt[k]`` is its own or a slot. The
@@ -153,9 +159,11 @@ def pair_block(
     e0 = edot[0]
     e1 = edot[1]
     e2 = edot[2]
-    fn_c = (4.0 / 3.0) * E_star
-    kn_c = 2.0 * E_star
-    kt_c = 8.0 * G_star
+    ns = mod.shape[0]
+    mixed = ns > 1
+    fn_c = mod[0, 0, 0]  # (4/3) E*
+    kn_c = mod[0, 0, 1]  # 2 E*
+    kt_c = mod[0, 0, 2]  # 8 G*
     if lo >= hi:
         return
     g = _geometry(lo, x, r, pi, pj, L0, L1, L2)
@@ -177,6 +185,12 @@ def pair_block(
             continue
         i3 = U3 * i
         j3 = U3 * j
+        if mixed:  # a mixture: this species pair's constants (one material: the hoisted ones)
+            si = sp[i]
+            sj = sp[j]
+            fn_c = mod[si, sj, 0]
+            kn_c = mod[si, sj, 1]
+            kt_c = mod[si, sj, 2]
         fn = fn_c * a * delta  # eq. (5)
         kn = kn_c * a
         # velocity of j relative to i: fluctuations + affine flow across the branch

@@ -86,9 +86,10 @@ class Engine:
         self.general_kernel = bool(general_kernel)
         self.mu = float(mu)
         self.dt_factor = float(dt_factor)
-        mat = state.material
-        self.E_star = mat.M
-        self.G_star = mat.G_star
+        self.mod = state.moduli()  # (4/3) E*, 2 E*, 8 G* per species pair (contact.py)
+        self.sp = state.species.view(np.uint64)
+        # the stiffest pair's E*: the time step's bound (the only E* of one material)
+        self.E_star = float(self.mod[..., 1].max()) / 2.0
         self.skin = float(skin) if skin is not None else 0.2 * float(np.mean(state.radius0))
         self.edot = np.zeros(3)
         self._set_mass()
@@ -283,7 +284,11 @@ class Engine:
     def _max_overlap(self) -> float:
         if self.pkn.size == 0:
             return 0.0
-        a = self.pkn.max() / (2.0 * self.E_star)  # contact radius sqrt(R* delta)
+        if self.state.mixed:  # each pair's own 2 E*
+            sp = self.state.species
+            a = float(np.max(self.pkn / self.mod[sp[self.pi], sp[self.pj], 1]))
+        else:
+            a = self.pkn.max() / (2.0 * self.E_star)  # contact radius sqrt(R* delta)
         rstar = 0.5 * float(self.state.radius.max())
         return a * a / rstar
 
@@ -310,7 +315,7 @@ class Engine:
         cut, clk = self._balance_state()[:2]
         pair_forces_stored(
             self.bp, bk, self.bs, s.x, s.v, s.omega, s.radius, s.box, self.edot, pi, pj, jt,
-            self.ft, self.acc, self.pf, self.pkn, self.E_star, self.G_star, self._mu_kernel, dt,
+            self.ft, self.acc, self.pf, self.pkn, self.sp, self.mod, self._mu_kernel, dt,
             damp_n, damp_t, self.mass, cut, clk,
         )  # fmt: skip
         particle_pass(
@@ -339,7 +344,7 @@ class Engine:
                 left, s.x, s.v, s.omega, self.acc, s.radius, s.box, self.edot,
                 self.x_ref, self.box_ref, pi, pj, self.bp, bk, self.bs,
                 jt, *self._slots(), self.ft, self.pf, self.pkn,
-                self.inv_m, self.inv_I, self.mass, self.inertia, self.E_star, self.G_star,
+                self.inv_m, self.inv_I, self.mass, self.inertia, self.sp, self.mod,
                 self._mu_kernel, self.dt, model, d.coefficient, self.omega0, d.contact_normal,
                 d.contact_tangential, self._skin_budget(), self.cutoff, *self._balance_state(),
             )  # fmt: skip
@@ -381,8 +386,8 @@ class Engine:
             self.pj,
             self.pf,
             self.ft,
-            self.E_star,
-            self.G_star,
+            self.sp,
+            self.mod,
             self.frictional,
         )
         vol = s.volume
@@ -438,19 +443,23 @@ class Engine:
         `Engine.restore` continues from it bit for bit."""
         s = self.state
         out = {f"engine_{k}": np.array(getattr(self, k)) for k in self._ARRAYS + self._SCALARS}
-        for k in ("x", "v", "omega", "radius", "radius0", "box"):
+        for k in ("x", "v", "omega", "radius", "radius0", "box", "species"):
             out[f"state_{k}"] = getattr(s, k).copy()
         out["state_scalars"] = np.array([s.time, s.step, s.density_scale])
         return out
 
     @classmethod
     def restore(cls, data, material, mu: float, damping: Damping | None = None, **kwargs) -> Engine:
-        """The engine of a `checkpoint` (``data``: that dict or an ``np.load`` of it)."""
+        """The engine of a `checkpoint` (``data``: that dict or an ``np.load`` of it);
+        ``material`` a `Material`, or one per species for a mixture."""
         t, step, scale = (float(v) for v in data["state_scalars"])
+        mats = tuple(material) if isinstance(material, (tuple, list)) else None
+        species = data.get("state_species")
         st = State(
             x=data["state_x"], radius0=data["state_radius0"], box=data["state_box"],
-            material=material, density_scale=scale, v=data["state_v"],
+            material=mats[0] if mats else material, density_scale=scale, v=data["state_v"],
             omega=data["state_omega"], radius=data["state_radius"], time=t, step=int(step),
+            species=species, materials=mats,
         )  # fmt: skip
         eng = cls(st, None, mu=mu, damping=damping, **kwargs)
         for k in cls._ARRAYS:

@@ -126,7 +126,7 @@ def particle_pass(
 def run_steps(
     nsteps, x, v, omega, acc, r, box, edot, x_ref, box_ref,
     pi, pj, bp, bk, bs, jt, rptr, rrow, rpart, ft, pf, pkn,
-    inv_m, inv_I, mass, inertia, E_star, G_star, mu, dt, model, c, w0, damp_n, damp_t,
+    inv_m, inv_I, mass, inertia, sp, mod, mu, dt, model, c, w0, damp_n, damp_t,
     skin_budget, cutoff, cut, clk, weight, rate, tick, work, ucut, pcut, pweight, prate, ptick,
     pwork,
 ):  # fmt: skip
@@ -161,12 +161,12 @@ def run_steps(
         if last:  # literal flags: two compiled kernels, neither with the other's branches
             pair_forces(
                 bp, bk, bs, x, v, omega, r, box, edot, pi, pj, jt, ft, acc, pf, pkn,
-                E_star, G_star, mu, dt, damp_n, damp_t, mass, True, cut, clk,
+                sp, mod, mu, dt, damp_n, damp_t, mass, True, cut, clk,
             )  # fmt: skip
         else:
             pair_forces(
                 bp, bk, bs, x, v, omega, r, box, edot, pi, pj, jt, ft, acc, pf, pkn,
-                E_star, G_star, mu, dt, damp_n, damp_t, mass, False, cut, clk,
+                sp, mod, mu, dt, damp_n, damp_t, mass, False, cut, clk,
             )  # fmt: skip
         particle_pass(
             x, v, omega, acc, box, edot, x_ref, box_ref, rptr, rrow, rpart, inv_m, inv_I, mass,

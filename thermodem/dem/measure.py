@@ -14,9 +14,10 @@ from thermodem.dem.cell import minimum_image
 
 
 @njit(cache=True)
-def contact_sums(x, r, box, pi, pj, pf, ft, E_star, G_star, frictional):
+def contact_sums(x, r, box, pi, pj, pf, ft, sp, mod, frictional):
     """Serial pass over the pairs. Returns (sigma*V [3x3], contacts per particle, n_contacts,
-    normal elastic energy, tangential elastic energy, sum |f_c|, sum k_n l^2, max overlap/R*)."""
+    normal elastic energy, tangential elastic energy, sum |f_c|, sum k_n l^2, max overlap/R*).
+    ``sp``, ``mod``: species and the contact constants per species pair (contact.py)."""
     n = x.shape[0]
     sv = np.zeros((3, 3))
     nc = np.zeros(n, np.int64)
@@ -41,10 +42,11 @@ def contact_sums(x, r, box, pi, pj, pf, ft, E_star, G_star, frictional):
         nc[j] += 1
         rstar = r[i] * r[j] / (r[i] + r[j])
         a_c = np.sqrt(rstar * delta)
-        fn = (4.0 / 3.0) * E_star * a_c * delta
+        q = mod[sp[i], sp[j]]  # (4/3) E*, 2 E*, 8 G* of the pair
+        fn = q[0] * a_c * delta
         un += 0.4 * fn * delta  # integral of F_n d(delta)
         if frictional:
-            kt = 8.0 * G_star * a_c
+            kt = q[2] * a_c
             ut += (ft[k, 0] ** 2 + ft[k, 1] ** 2 + ft[k, 2] ** 2) / (2.0 * kt)
         fm = 0.0
         for a in range(3):
@@ -52,7 +54,7 @@ def contact_sums(x, r, box, pi, pj, pf, ft, E_star, G_star, frictional):
             for b in range(3):
                 sv[a, b] -= pf[k, a] * d[b]  # force on j is -pf
         fsum += np.sqrt(fm)
-        kl2 += 2.0 * E_star * a_c * dist * dist
+        kl2 += q[1] * a_c * dist * dist
         dmax = max(dmax, delta / rstar)
     return sv, nc, ncont, un, ut, fsum, kl2, dmax
 

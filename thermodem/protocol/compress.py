@@ -43,13 +43,19 @@ def scaling_for_inertial_number(
     return (i / (abs(rate) * diameter)) ** 2 * p / rho
 
 
+def particle_density(sample: SampleCard, card: ExperimentCard) -> float:
+    """The particles' density [kg/m^3]: the material's, or a mixture's solid-volume mean."""
+    mix = getattr(sample.packing, "mixture", None)
+    return card.material.density_kg_m3 if mix is None else mix.mean_density()
+
+
 def approach_inertial_number(sample: SampleCard, card: ExperimentCard) -> float:
     """I of the approach at its rate cap, at the approach stress, with its density scaling."""
     comp = card.compression
     return inertial_number(
         comp.approach_max_strain_rate_per_s * card.numerics.strain_rate_multiplier,
         2.0 * sample.packing.radius_m,
-        card.material.density_kg_m3 * approach_scaling(card),
+        particle_density(sample, card) * approach_scaling(card),
         comp.approach_kPa * 1e3,
     )
 
@@ -115,6 +121,7 @@ def initial_state(sample: SampleCard, card: ExperimentCard) -> State:
             radius_spread=pk.radius_spread,
             material=mat,
             sizes=pk.sizes,
+            mixture=pk.mixture,
         )
     st.density_scale = approach_scaling(card)
     return st
@@ -142,7 +149,7 @@ def stage_scaling(card: ExperimentCard, sample: SampleCard, p_T: float) -> float
         num.stage_max_inertial_number,
         _stage_rate(card),
         2.0 * sample.packing.radius_m,
-        card.material.density_kg_m3,
+        particle_density(sample, card),
         _stage_start(card, p_T),
     )
     return max(1.0, min(s, s_I))
@@ -226,7 +233,8 @@ def speedup_start(speedup: float, state: State, rate: float) -> float:
     r_star = 0.5 * float(np.mean(state.radius0))
     v1 = rate * 4.0 * r_star
     m_star = 0.5 * float(np.mean(state.mass))
-    d1 = (15.0 * m_star * v1 * v1 / (16.0 * state.material.M * math.sqrt(r_star))) ** 0.4
+    m_soft = state.M_bounds[0]  # the softest species overlaps most
+    d1 = (15.0 * m_star * v1 * v1 / (16.0 * m_soft * math.sqrt(r_star))) ** 0.4
     return max(1.0, min(float(speedup), (SPEEDUP_OVERLAP * r_star / d1) ** 1.25))
 
 
@@ -297,7 +305,11 @@ def compress_to(
         steps0 = eng.steps
     else:
         eng = Engine.restore(
-            saved, state.material, mu, damping_of(comp.damping), **engine_numerics(state, card)
+            saved,
+            state.species_materials,
+            mu,
+            damping_of(comp.damping),
+            **engine_numerics(state, card),
         )
         ok_streak, steps0 = int(saved["loop_ints"][0]), int(saved["loop_ints"][1])
         if saved["loop_reached"].size:
@@ -316,9 +328,9 @@ def compress_to(
     state = eng.state
     saved_at = time.perf_counter()
     radius = float(np.mean(state.radius0))
-    d_est = expected_overlap(p_target, radius, state.material.M)
+    d_est = expected_overlap(p_target, radius, state.M_bounds[1])  # the stiffest: the least dt
     n_check = num.check_interval_steps
-    rho_s = state.material.density * state.density_scale
+    rho_s = state.mean_density * state.density_scale
     diameter = 2.0 * radius
     hist = StageHistory(n_check, stage, "compression")  # records only (protocol.history)
     if saved is not None:
@@ -467,7 +479,7 @@ def implied_inertial_numbers(card: ExperimentCard, sample: SampleCard) -> list[t
     sqrt(rho s / p) at the phase's rate cap and reference stress (the approach stress for the
     approach's jamming and hold, the previous target for a p_T stage), with its density scaling."""
     d = 2.0 * sample.packing.radius_m
-    rho = card.material.density_kg_m3
+    rho = particle_density(sample, card)
     i_hold = approach_inertial_number(sample, card)
     out = []
     if card.compression.approach_damping_from == "reached":

@@ -65,14 +65,18 @@ def heat(
     t0 = time.perf_counter()
     st = state.copy()
     mat = card.material
-    eps = mat.thermal_strain(dT)  # alpha dT (eq. 7), or the integral of a tabled alpha(T)
-    if abs(eps) >= 1:
-        raise EngineError(f"|thermal strain| = {abs(eps):.3g} >= 1: the radii would vanish")
+    if st.mixed:  # a mixture: each species its own alpha dT (eq. 7)
+        eps = np.array([m.alpha for m in st.materials]) * dT
+    else:
+        eps = mat.thermal_strain(dT)  # alpha dT (eq. 7), or the integral of a tabled alpha(T)
+    worst = float(np.max(np.abs(eps)))
+    if worst >= 1:
+        raise EngineError(f"|thermal strain| = {worst:.3g} >= 1: the radii would vanish")
     if mat.temperature_dependent:  # the contacts' G and nu at T_0 + dT (card/thermal.py)
         st.material = mat.to_material(dT)
     eng = engine_for(st, history, mu_compression, card, damping_of(card.release.damping))
     before = _pairs(eng)
-    eng.set_radii(st.radius0 * (1.0 + eps))  # eq. (7), from the reference radius
+    eng.set_radii(st.thermal_radius(eps))  # eq. (7), from the reference radius
     m = eng.measure()
     after = _pairs(eng)
     new = int(np.setdiff1d(after, before, assume_unique=True).size)
@@ -187,7 +191,7 @@ def release_loop(
         steps0 = eng.steps
     else:
         eng = Engine.restore(
-            saved, st.material, mu, damping_of(rel.damping), **engine_numerics(st, card)
+            saved, st.species_materials, mu, damping_of(rel.damping), **engine_numerics(st, card)
         )
         st = eng.state
         x0 = np.array(saved["release_x0"])

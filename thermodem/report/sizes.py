@@ -1,9 +1,11 @@
-"""The polydisperse samples' heating table: the DEM, eq. (14) and its generalisation side by side.
+"""The polydisperse and mixed samples' heating table: the DEM, eq. (14) and its generalisation.
 
 For every heating row of a sample whose card gives a ``size_distribution``, :func:`poly_table`
 adds the generalised prediction of :mod:`thermodem.theory_poly` (uniform contact strain, contacts
-shared as n_i n_j (R_i + R_j)^2: eq. T8 of docs/theory.md) from the same measured p_T, e_T, Z_T
-as the eq. (14) column, and both differences (dp_pred - dp_DEM) / dp_DEM as in Tables 5-6.
+shared as n_i n_j (R_i + R_j)^2: eq. T8 of docs/theory.md); for a sample of ``species`` (a
+mixture), that of :mod:`thermodem.theory_mix` with equal contact forces (eq. T28). Both from the same measured p_T,
+e_T, Z_T as the eq. (14) column, with both differences (dp_pred - dp_DEM) / dp_DEM as in
+Tables 5-6.
 ``run_summary`` prints it after the heating table; the rows are ``runner.summary`` rows.
 """
 
@@ -12,37 +14,24 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-
-def _distributions(card: Mapping[str, Any]) -> dict[str, Any]:
-    """sample name -> thermodem.sizes.Sizes, for the samples with a size_distribution."""
-    from thermodem.card.sample import RandomPacking
-
-    out = {}
-    for s in card.get("samples", []):
-        pk = s.get("packing", {})
-        if isinstance(pk, Mapping) and pk.get("size_distribution"):
-            out[s["name"]] = RandomPacking.model_validate(dict(pk)).sizes
-    return out
+from thermodem.generalise import MIXTURE_OVERLAP, generalised  # noqa: F401 (re-exported)
 
 
 def generalised_rows(card: Mapping[str, Any], rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """The heating rows of polydisperse samples, with ``dp_generalised_kPa`` and
     ``difference_generalised_percent`` added (rows without a measured e_T, Z_T are skipped)."""
-    from thermodem import theory, theory_poly
+    from thermodem import theory
+    from thermodem.generalise import distributions
 
-    dists = _distributions(card)
+    dists = distributions(card)
     if not dists:
         return []
-    mat = card.get("material", {})
-    M = float(theory.material_variable(mat["G_GPa"] * 1e9, mat["nu"]))
-    alpha = float(mat["alpha_per_K"])
-    nodes = {k: v.nodes() for k, v in dists.items()}
     out = []
     for r in rows:
         if r.get("stage") != "heat" or r.get("sample") not in dists or r.get("e_T") is None:
             continue
         P = float(theory.packing_variable(r["e_T"], r["Z_T"]))
-        pred = theory_poly.predict_poly(r["p_T_Pa"], r["dT_K"], M, P, alpha, *nodes[r["sample"]])
+        pred = generalised(card, r["sample"], r["p_T_Pa"], r["dT_K"], P)
         dp_gen = float(pred.dp_Pa) / 1e3
         dp = r.get("dp_kPa")
         diff = None if not dp else 100.0 * (dp_gen - dp) / dp
@@ -60,9 +49,10 @@ def poly_table(card: Mapping[str, Any] | None, rows: list[dict[str, Any]]) -> An
         return None
     t = Table(
         title=Text(
-            f"{(card or {}).get('name', '')}: size distributions. Δp [kPa] of the DEM, eq. (14) "
-            "and the generalised prediction (docs/theory.md, eq. T8) from the measured p_T, e_T, "
-            "Z_T; diff = (Δp_pred − Δp_DEM)/Δp_DEM"
+            f"{(card or {}).get('name', '')}: size distributions and mixtures. Δp [kPa] of the "
+            "DEM, eq. (14) (a mixture: with mean values, T26) and the generalised prediction "
+            "(docs/theory.md: T8; a mixture T28) from the measured p_T, e_T, Z_T; diff = "
+            "(Δp_pred − Δp_DEM)/Δp_DEM"
         ),
         title_justify="left",
     )

@@ -291,6 +291,12 @@ def tables_markdown(tables: list[PaperTable], rows: list[dict[str, Any]]) -> str
             out += [why, ""]
     for t in others:
         out += _plain_markdown(t)
+    from thermodem.report.generalised import generalised_table
+
+    gen = generalised_table(rows)
+    if gen is not None:
+        out += ["## Size distributions and mixtures", ""]
+        out += _plain_markdown(gen)
     paths = path_tables(rows)
     if paths:
         out += ["## Temperature paths", ""]
@@ -299,7 +305,7 @@ def tables_markdown(tables: list[PaperTable], rows: list[dict[str, Any]]) -> str
     return "\n".join(out)
 
 
-_LEFT = ("card", "sample", "mode", "path", "boundary", "value", "T [K]")
+_LEFT = ("card", "sample", "mode", "path", "boundary", "value", "T [K]", "within ±7 %")
 
 
 def _plain_markdown(t: PlainTable) -> list[str]:
@@ -353,6 +359,12 @@ def write_tables(tables: list[PaperTable], rows: list[dict[str, Any]], out: Path
         p = out / CSV_NAMES[t.name]
         atomic_write_bytes(p, tables_csv(t).encode("utf-8"))
         written.append(p)
+    from thermodem.report.generalised import generalised_csv
+
+    gen = generalised_csv(rows)
+    if gen is not None:  # size distributions and mixtures, when the results have any
+        atomic_write_bytes(out / "generalised.csv", gen.encode("utf-8"))
+        written.append(out / "generalised.csv")
     for name, text in path_csv(rows).items():  # temperature paths, when the results have any
         atomic_write_bytes(out / name, text.encode("utf-8"))
         written.append(out / name)

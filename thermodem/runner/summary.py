@@ -45,6 +45,7 @@ def summary_rows(
     from thermodem import theory
 
     kinds = {s.name: s.packing.kind for s in card.samples}
+    mixes = {s.name: getattr(s.packing, "mixture", None) for s in card.samples}
     rows: list[dict[str, Any]] = []
     for t in tasks:
         rec = records.get(t.key)
@@ -74,14 +75,16 @@ def summary_rows(
                 row["Z_T"] = Z_T
                 row["p_T_stage_kPa"] = parent["observables"]["p_kPa"]
                 P = float(theory.packing_variable(e_T, Z_T))
-                # eq. (14) from the measured state (generalised for a temperature table)
-                pred = card.material.heated_stress(p_T, t.dT_K, P)
+                # eq. (14) from the measured state (generalised for a temperature table; a
+                # mixture's with the solid-volume means of M and alpha: theory_mix.mean_values)
+                pred = _eq14(card, mixes.get(t.sample), p_T, t.dT_K, P)
                 row["p_analytical_kPa"] = float(pred.p_Pa) / 1e3
                 row["dp_analytical_kPa"] = float(pred.dp_Pa) / 1e3
                 dp = obs["dp_kPa"]
                 row["difference_percent"] = (
                     (row["dp_analytical_kPa"] - dp) / dp * 100.0 if dp != 0 else None
                 )
+                row.update(_generalised(card, t.sample, p_T, t.dT_K, P, dp))
         if t.kind == "segment":
             row.update(_segment_columns(card, t, rec))
         row["wall_s"] = rec.get("wall_s")
@@ -89,6 +92,33 @@ def summary_rows(
         row["parent"] = t.parent
         rows.append(row)
     return rows
+
+
+def _generalised(
+    card: ExperimentCard, sample: str, p_T: float, dT: float, P: float, dp_kPa: float
+) -> dict[str, Any]:
+    """A size distribution's or a mixture's generalised prediction (thermodem.generalise:
+    T8 or T28) and its difference from the DEM, as columns; nothing for other samples."""
+    from thermodem.generalise import generalised
+
+    pred = generalised(card.model_dump(mode="json"), sample, p_T, dT, P)
+    if pred is None:
+        return {}
+    dp_gen = float(pred.dp_Pa) / 1e3
+    diff = (dp_gen - dp_kPa) / dp_kPa * 100.0 if dp_kPa != 0 else None
+    return {"dp_generalised_kPa": dp_gen, "difference_generalised_percent": diff}
+
+
+def _eq14(card: ExperimentCard, mixture: Any, p_T: float, dT: float, P: float) -> Any:
+    """Eq. (14) for a heating row: the card's material, or a mixture's mean values."""
+    from thermodem import theory
+
+    if mixture is None:
+        return card.material.heated_stress(p_T, dT, P)
+    from thermodem.theory_mix import mean_values
+
+    M, alpha = mean_values(mixture.components())
+    return theory.predict(p_T, dT, M, P, alpha)
 
 
 def _segment_columns(card: ExperimentCard, t: Task, rec: dict[str, Any]) -> dict[str, Any]:
@@ -129,6 +159,8 @@ _FIRST_COLUMNS = [
     "p_analytical_kPa",
     "dp_analytical_kPa",
     "difference_percent",
+    "dp_generalised_kPa",
+    "difference_generalised_percent",
     "path",
     "segment",
     "T_start_K",

@@ -143,6 +143,37 @@ def _read_material(r: _Reader, fallback: Material) -> Material:
     return Material(**vals)
 
 
+def _read_species(r: _Reader, base: str, n: int) -> tuple[np.ndarray | None, tuple | None]:
+    """A mixture's particle species and per-species materials, or (None, None)."""
+    where = f"{base}/species"
+    if where not in r.f:
+        return None, None
+    ds = r.node(where, h5py.Dataset)
+    sp = np.asarray(ds[()])
+    if sp.shape != (n,) or sp.dtype.kind not in "iu":
+        raise r.fail(where, f"shape {sp.shape} of {sp.dtype}, expected ({n},) integers")
+    if "parameters/species" not in r.f:
+        raise r.fail("parameters/species", "particles have species but no species materials")
+    r.node("parameters/species", h5py.Group)
+    cols = {}
+    for name, unit in (("G", {"Pa"}), ("nu", None), ("density", {"kg m-3"}), ("alpha", {"K-1"})):
+        w = f"parameters/species/{name}"
+        d = r.node(w, h5py.Dataset)
+        if unit is not None:
+            r.check_unit(d, w, unit)
+        cols[name] = r.float_array(d, w).reshape(-1)
+    ns = cols["G"].size
+    if any(c.size != ns for c in cols.values()) or ns < 1:
+        raise r.fail("parameters/species", "G, nu, density, alpha differ in length")
+    if n and (sp.min() < 0 or sp.max() >= ns):
+        raise r.fail(where, f"species index outside [0, {ns})")
+    mats = tuple(Material(**{k: float(c[q]) for k, c in cols.items()}) for q in range(ns))
+    for m in mats:
+        if not (m.G > 0 and m.density > 0 and -1.0 < m.nu < 0.5):
+            raise r.fail("parameters/species", f"unphysical material {vars(m)}")
+    return sp.astype(np.int64), mats
+
+
 def read_snapshot(
     path: PathLike, material: Material | None = None, *, require_checksum: bool = False
 ) -> tuple[State, ContactHistory, dict[str, Any], dict[str, Any]]:
@@ -294,6 +325,7 @@ def _read_snapshot(
     pt = _read_particles(r, base, box, box_step)
     material = _read_material(r, material_fallback)
     n, radius0, mass = pt["x"].shape[0], pt["radius0"], pt["mass"]
+    species, materials = _read_species(r, base, n)
     info: dict[str, Any] = {
         "density_scale": None,
         "time": pt["time"] if pt["time"] is not None else 0.0,
@@ -303,7 +335,8 @@ def _read_snapshot(
     density_scale = info["density_scale"]
     if density_scale is None:
         if mass is not None:  # foreign file: infer the density scale from the masses
-            s = mass / (material.density * (4.0 / 3.0) * np.pi * radius0**3)
+            rho = material.density if materials is None else materials[int(species[0])].density
+            s = mass / (rho * (4.0 / 3.0) * np.pi * radius0**3)
             density_scale = float(s[0]) if n else 1.0
         else:
             density_scale = 1.0
@@ -319,6 +352,8 @@ def _read_snapshot(
         radius=pt["radius"],
         time=info["time"],
         step=info["step"],
+        species=species,
+        materials=materials,
     )
     if mass is not None and n:
         rel = np.abs(mass / state.mass - 1.0)

@@ -148,6 +148,8 @@ def _write_particles(f: h5py.File, state: State, step: int, time: float) -> None
         ("mass", state.mass),
     ):
         _time_element(part, name, value, step, time, PARTICLE_UNITS[name])
+    if state.mixed:  # H5MD's species: each particle's index into /parameters/species
+        part.create_dataset("species", data=state.species.astype(np.int64))
 
 
 def _write_parameters(
@@ -166,6 +168,12 @@ def _write_parameters(
     _scalar(mg, "nu", np.float64(mat.nu))
     _scalar(mg, "density", np.float64(mat.density), "kg m-3")
     _scalar(mg, "alpha", np.float64(mat.alpha), "K-1")
+    if state.mixed:  # one row per species (material above: species 0's)
+        sg = par.create_group("species")
+        for name, unit in (("G", "Pa"), ("nu", None), ("density", "kg m-3"), ("alpha", "K-1")):
+            ds = sg.create_dataset(name, data=np.array([getattr(m, name) for m in state.materials]))
+            if unit is not None:
+                ds.attrs["unit"] = unit
     tg = par.create_group("text_observables")
     for name, value in text_obs.items():
         tg.attrs[name] = value

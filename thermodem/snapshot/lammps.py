@@ -45,6 +45,10 @@ def write_lammps_data(path: PathLike, state: State, *, scaled_density: bool = Fa
     so that the mass is set by R0. The title line says which density was written, and s.
     """
     validate_state_for_write(path, state)
+    if state.mixed:
+        raise SnapshotError(
+            path, "species", "a mixture of materials: the LAMMPS export writes one material only"
+        )
     n = state.n
     rho = state.material.density
     s = state.density_scale

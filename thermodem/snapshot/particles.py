@@ -94,7 +94,8 @@ def contact_network(
     else:
         delta = np.where(touching, overlap, 0.0)
         ri, rj = state.radius[i], state.radius[j]
-        fn = (4.0 / 3.0) * state.material.M * np.sqrt(ri * rj / (ri + rj) * delta) * delta
+        c43 = state.moduli()[state.species[i], state.species[j], 0]  # (4/3) E* of each pair
+        fn = c43 * np.sqrt(ri * rj / (ri + rj) * delta) * delta
         dist = np.sqrt(np.sum(branch * branch, axis=1))
         ft = np.asarray(history.ft, dtype=np.float64).reshape(k, 3)
         force, source = -fn[:, None] * (branch / dist[:, None]) + ft, "recomputed"

@@ -1,0 +1,47 @@
+"""``thermodem predict --card CARD.yaml``: the material of an experiment card.
+
+The card's ``material`` (with its temperature_dependence table: eq. 14 generalised, T15 of
+docs/theory.md), or, when a sample of the card is a mixture of materials (``packing.species``),
+that mixture (the first such sample; T28, :mod:`thermodem.predict_mix`). The material options
+(``--material``, ``--G``, ``--nu``, ``--alpha``) clash with it: the card's material is the whole.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+def table_note(t: Any) -> str:
+    """The line under the title for a temperature table: what changes, and the source."""
+    given = [n for n, v in (("G", t.G_GPa), ("nu", t.nu), ("alpha", t.alpha_per_K)) if v]
+    src = f"; source: {t.source}" if t.source else ""
+    return (
+        f" at T_0; {', '.join(given)} from its table over dT {t.dT_K[0]:g} to {t.dT_K[-1]:g} K "
+        f"(eq. 14 generalised, docs/theory.md T15){src}"
+    )
+
+
+def card_material(path: Any, clash: dict[str, Any]) -> Any:
+    """``--card``: the material of an experiment card (its temperature_dependence included);
+    ``clash``: the material options also given (an error: the card's material is the whole)."""
+    given = [k for k, v in clash.items() if v is not None]
+    if given:
+        raise ValueError(f"--card gives the material: drop {', '.join(given)}")
+    from thermodem.card import CardError, load_card
+
+    try:
+        card = load_card(path)
+    except CardError as exc:
+        raise ValueError(str(exc)) from None
+    mixed = [s for s in card.samples if getattr(s.packing, "mixture", None) is not None]
+    if mixed:  # the first sample of several materials
+        from thermodem.predict_mix import card_spec
+
+        return card_spec(mixed[0], path)
+    m = card.material
+    from thermodem.predict import MaterialSpec
+
+    return MaterialSpec(
+        name=f"{m.label} (from {path})", G_GPa=m.G_GPa, nu=m.nu, alpha_per_K=m.alpha_per_K,
+        card=m,
+    )  # fmt: skip
