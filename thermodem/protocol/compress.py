@@ -8,6 +8,11 @@ stage's maximum strain rate; in the gas phase (no contacts) the cap alone drives
 
 Regular lattices need no dynamics: under isotropic stress a perfect lattice deforms affinely, so
 the spacing for p_T follows exactly from eqs. (4)-(5) (``packing.lattice_state_for_pressure``).
+
+Longer than ~500 lines on purpose: ``compress_to`` is one loop whose state (streaks, the gas
+speed-up, the reached stress, the stage history) is checkpointed and restored as a whole, so a
+killed stage resumes bit for bit; split, that state would have to cross function boundaries.
+The inertial-number estimates beside it read the same card fields.
 """
 
 from __future__ import annotations
