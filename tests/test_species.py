@@ -367,3 +367,41 @@ def test_a_mixture_card_round_trips_through_its_dump():
     assert [z.sizes.radii.tolist() for z in ma.species] == [[0.4e-3], [0.7e-3]]
     assert [z.sizes.radii.tolist() for z in mb.species] == [[0.4e-3], [0.7e-3]]
     np.testing.assert_array_equal(ma.fractions, mb.fractions)
+
+
+def test_a_mixed_engine_continues_from_its_checkpoint_bit_for_bit(mixed_100kPa):
+    """kill -9 safety for mixtures: checkpoint, restore with the species' materials, go on."""
+    _card, res = mixed_100kPa
+    st = res.state.copy()
+    st.radius = st.thermal_radius(np.array([m.alpha for m in st.materials]) * 10.0)
+    eng = Engine(st, res.history, mu=0.35, damping=Damping("local", 0.1), threads=1)
+    eng.run(100)
+    saved = eng.checkpoint()
+    eng.run(200)
+    back = Engine.restore(saved, st.species_materials, 0.35, Damping("local", 0.1), threads=1)
+    assert back.state.mixed
+    np.testing.assert_array_equal(back.state.species, eng.state.species)
+    back.run(200)
+    for a, b in ((eng.state.x, back.state.x), (eng.state.v, back.state.v), (eng.ft, back.ft)):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_viewer_exports_carry_the_species(mixed_100kPa, tmp_path):
+    """extxyz: a ``material`` column 1, 2 (ASE reads it back); LAMMPS dump: type = species + 1."""
+    from thermodem import snapshot
+    from thermodem.snapshot.export import export
+
+    _card, res = mixed_100kPa
+    st = res.state
+    path = tmp_path / "mix.h5"
+    snapshot.write_snapshot(path, st, res.history, {}, {"card": "test"})
+    (xyz,) = export(path, "extxyz", tmp_path / "mix.extxyz")
+    ase_io = pytest.importorskip("ase.io")
+    atoms = ase_io.read(xyz)
+    np.testing.assert_array_equal(atoms.arrays["material"], st.species + 1)
+    np.testing.assert_array_equal(atoms.arrays["radius"], st.radius)
+    dump = export(path, "lammps-dump", tmp_path / "mix.dump")[0]
+    lines = dump.read_text().splitlines()
+    start = lines.index(next(x for x in lines if x.startswith("ITEM: ATOMS"))) + 1
+    types = np.array([int(x.split()[1]) for x in lines[start : start + st.n]])
+    np.testing.assert_array_equal(types, st.species + 1)

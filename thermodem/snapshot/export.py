@@ -5,7 +5,8 @@ flag from :mod:`thermodem.snapshot.particles`) and writes one of :data:`FORMATS`
 
 - ``extxyz``: one frame of extended XYZ (OVITO, ASE): the box as the periodic ``Lattice``,
   columns species (``X``), pos, radius, velo, omega, coordination, rattler and sigma (9 values,
-  row-major, the particle's Love-Weber stress [Pa], compression positive). The column for Z is
+  row-major, the particle's Love-Weber stress [Pa], compression positive), and for a mixture
+  ``material`` (its species, 1, 2, ...). The column for Z is
   called ``coordination`` because ASE reads a ``Z`` column as atomic numbers, and the stress
   ``sigma`` because ASE takes a ``stress`` column for its own per-frame stress.
 - ``lammps-data``: :func:`~thermodem.snapshot.lammps.write_lammps_data` (``atom_style sphere``).
@@ -103,15 +104,16 @@ def extxyz_lines(state: State, q: dict[str, np.ndarray]) -> list[str]:
     props = (
         "species:S:1:pos:R:3:radius:R:1:velo:R:3:omega:R:3:coordination:I:1:rattler:I:1:sigma:R:9"
     )
+    cols = [np.full(state.n, "X"), state.x, state.radius, state.v, state.omega]
+    cols += [q["coordination"], q["rattler"], q["stress"]]
+    if state.mixed:  # a mixture: each particle's species, 1, 2, ... (ASE needs "X" as species)
+        props += ":material:I:1"
+        cols.append(state.species + 1)
     header = (
         f'Lattice="{a} 0.0 0.0 0.0 {b} 0.0 0.0 0.0 {c}" Properties={props} pbc="T T T" '
         f"Time={float(state.time)!r} step={int(state.step)} units=SI"
     )
-    species = np.full(state.n, "X")
-    rows = _columns(
-        [species, state.x, state.radius, state.v, state.omega]
-        + [q["coordination"], q["rattler"], q["stress"]]
-    )
+    rows = _columns(cols)
     return [str(state.n), header, *rows]
 
 
@@ -127,11 +129,12 @@ STRESS_COLUMNS = " ".join(f"d_s{a}{b}" for a in "xyz" for b in "xyz")
 
 
 def dump_atom_lines(state: State, q: dict[str, np.ndarray]) -> list[str]:
-    """A LAMMPS text dump (style custom) of the atoms: ids 1..N, one type."""
+    """A LAMMPS text dump (style custom) of the atoms: ids 1..N, type 1 (a mixture: its species
+    + 1)."""
     names = f"id type radius x y z vx vy vz omegax omegay omegaz {EXTRA_COLUMNS} {STRESS_COLUMNS}"
     ids = np.arange(1, state.n + 1)
     rows = _columns(
-        [ids, np.ones(state.n, np.int64), state.radius, state.x, state.v, state.omega]
+        [ids, state.species + 1, state.radius, state.x, state.v, state.omega]
         + [q["coordination"], q["rattler"], q["stress"]]
     )
     return _dump_header(state, "ATOMS", state.n, "ATOMS", names) + rows
