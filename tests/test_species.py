@@ -405,3 +405,32 @@ def test_viewer_exports_carry_the_species(mixed_100kPa, tmp_path):
     start = lines.index(next(x for x in lines if x.startswith("ITEM: ATOMS"))) + 1
     types = np.array([int(x.split()[1]) for x in lines[start : start + st.n]])
     np.testing.assert_array_equal(types, st.species + 1)
+
+
+def test_predict_card_with_a_size_distribution_prints_the_generalisation():
+    """``predict --card`` on a polydisperse card: the --sizes table of its first sample (T8)."""
+    import json
+    from pathlib import Path
+
+    from typer.testing import CliRunner
+
+    from thermodem import theory, theory_poly
+    from thermodem.card import load_card
+    from thermodem.cli import app
+
+    path = Path(__file__).parents[1] / "experiments" / "poly_uniform.yaml"
+    args = ["predict", "--card", str(path), "--pT", "100", "--dT", "10", "--e", "0.6", "--Z", "5"]
+    res = CliRunner().invoke(app, [*args, "--json"])
+    assert res.exit_code == 0, res.output
+    (row,) = json.loads(res.stdout)["results"]
+    card = load_card(path)
+    m = card.material
+    P = float(theory.packing_variable(0.6, 5.0))
+    M = float(theory.material_variable(m.G_GPa * 1e9, m.nu))
+    ref = theory_poly.predict_poly(
+        100e3, 10.0, M, P, m.alpha_per_K, *card.samples[0].packing.sizes.nodes()
+    )
+    assert row["dp_strain_kPa"] == pytest.approx(float(ref.dp_Pa) / 1e3, rel=1e-12)
+    assert row["dp_kPa"] == pytest.approx(
+        float(theory.predict(100e3, 10.0, M, P, m.alpha_per_K).dp_Pa) / 1e3, rel=1e-12
+    )

@@ -1,9 +1,12 @@
-"""``thermodem predict --card CARD.yaml``: the material of an experiment card.
+"""``thermodem predict --card CARD.yaml``: the material (and sizes) of an experiment card.
 
 The card's ``material`` (with its temperature_dependence table: eq. 14 generalised, T15 of
 docs/theory.md), or, when a sample of the card is a mixture of materials (``packing.species``),
-that mixture (the first such sample; T28, :mod:`thermodem.predict_mix`). The material options
-(``--material``, ``--G``, ``--nu``, ``--alpha``) clash with it: the card's material is the whole.
+that mixture (the first such sample; T28, :mod:`thermodem.predict_mix`). When a sample has a
+``size_distribution`` (and none is a mixture), :func:`sized_output` prints what ``--sizes``
+prints for that distribution: eq. (14) beside T8 and T11 (:mod:`thermodem.predict_sizes`). The
+material options (``--material``, ``--G``, ``--nu``, ``--alpha``) clash with it: the card's
+material is the whole.
 """
 
 from __future__ import annotations
@@ -45,3 +48,46 @@ def card_material(path: Any, clash: dict[str, Any]) -> Any:
         name=f"{m.label} (from {path})", G_GPa=m.G_GPa, nu=m.nu, alpha_per_K=m.alpha_per_K,
         card=m,
     )  # fmt: skip
+
+
+def sized_output(
+    path: Any,
+    p_T_kPa: list[float],
+    dT_K: list[float] | None,
+    packs: list[Any],
+    *,
+    forward: bool,
+    digits: int | None,
+    as_json: bool,
+) -> Any:
+    """``predict --card`` on a card whose first sized sample has a size_distribution (and no
+    sample is a mixture): the ``--sizes`` table for it; None for other cards."""
+    from thermodem.card import CardError, load_card
+
+    try:
+        card = load_card(path)
+    except CardError as exc:
+        raise ValueError(str(exc)) from None
+    if any(getattr(s.packing, "mixture", None) is not None for s in card.samples):
+        return None
+    sized = [s for s in card.samples if getattr(s.packing, "sizes", None) is not None]
+    if not sized:
+        return None
+    if not forward:
+        raise ValueError("--card with a size distribution prints dp [kPa] forward: give --dT")
+    m = card.material
+    if m.temperature_dependence is not None:
+        raise ValueError(
+            "--card: a size distribution with a temperature_dependence table is not supported "
+            "yet (give one of the two)"
+        )
+    from thermodem import predict_sizes
+    from thermodem.predict import MaterialSpec
+
+    mat = MaterialSpec(
+        name=f"{m.label} (from {path}, sample {sized[0].name})", G_GPa=m.G_GPa, nu=m.nu,
+        alpha_per_K=m.alpha_per_K,
+    )  # fmt: skip
+    return predict_sizes.command(
+        sized[0].packing.sizes, p_T_kPa, dT_K, mat, packs, digits=digits, as_json=as_json
+    )
