@@ -160,6 +160,11 @@ def test_rerun_does_no_simulation(camp, tmp_path):
     assert res.exit_code == 0, res.output
     assert "0 task(s) computed, 10 already done" in res.output
     assert "221.367" in res.output and "221.4" in res.output  # DEM beside the paper
+    # the two resumes kept the computing run in the provenance's history
+    prov = json.loads((root / "random_small" / "provenance.json").read_text())
+    first, *resumes = prov["previous_runs"]
+    assert len(resumes) == 1 and prov["status"] == first["status"] == "complete"
+    assert first["run_wall_s"] > resumes[0]["run_wall_s"] and first["started"] < prov["started"]
 
 
 def test_editing_one_dT_reruns_only_that_branch(camp, tmp_path):

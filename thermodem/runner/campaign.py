@@ -112,6 +112,7 @@ class _Campaign:
         self.t_start = t_start
         self.ex_info = executor.describe()
         self.plans: dict[str, list[Task]] = {}
+        self.previous: dict[str, list[dict[str, Any]]] = {}  # provenance: the earlier runs
         self.nodes: dict[str, _Node] = {}
         self.order: list[str] = []
         self.queue = TaskQueue({}, [])
@@ -160,10 +161,22 @@ class _Campaign:
         for card, src in self.cards:
             folder = self.folders[card.name]
             tasks = self.plans[card.name]
-            # provenance first: a folder with it is recognisably ours, even if killed right here
+            # provenance first: a folder with it is recognisably ours, even if killed right here;
+            # the runs before this one are kept in it (a resume must not erase the computing run)
+            self.previous[card.name] = _st.previous_runs(folder / "provenance.json")
             _st.atomic_write_json(
                 folder / "provenance.json",
-                _st._provenance(card, src, tasks, {}, self.ex_info, self.started, "running", 0.0),
+                _st._provenance(
+                    card,
+                    src,
+                    tasks,
+                    {},
+                    self.ex_info,
+                    self.started,
+                    "running",
+                    0.0,
+                    self.previous[card.name],
+                ),
             )
             _st.atomic_write_text(folder / "card.yaml", _st._card_yaml(card, src))
             tasks_dir = folder / "tasks"
@@ -499,8 +512,9 @@ class _Campaign:
             complete = all(t.key in recs for t in tasks)
             status = "complete" if complete else "incomplete"
             prov = _st._provenance(
-                card, src, tasks, recs, self.ex_info, self.started, status, outcome.wall_s
-            )
+                card, src, tasks, recs, self.ex_info, self.started, status, outcome.wall_s,
+                self.previous.get(card.name),
+            )  # fmt: skip
             try:
                 _st.atomic_write_json(self.folders[card.name] / "provenance.json", prov)
             except OSError as exc:

@@ -268,6 +268,7 @@ def _provenance(
     started: str,
     status: str,
     wall_s: float,
+    previous: list[dict[str, Any]] | None = None,
 ) -> dict[str, Any]:
     return {
         "results_format": RESULTS_FORMAT,
@@ -302,7 +303,29 @@ def _provenance(
             }
             for t in tasks
         },
+        "previous_runs": previous or [],
     }
+
+
+MAX_PREVIOUS_RUNS = 50  # the run history a provenance.json keeps (newest last)
+_RUN_FIELDS = ("started", "finished", "status", "run_wall_s", "thermodem_version", "host",
+               "executor")  # fmt: skip
+
+
+def previous_runs(path: Path) -> list[dict[str, Any]]:
+    """The runs before this one, from the ``provenance.json`` at ``path`` (its own run last):
+    each run's start, end, status, wall time, version, host and executor. A resume rewrites the
+    file; the history keeps what the computing runs were (empty for a new or unreadable file;
+    a run killed while "running" is kept with that status)."""
+    try:
+        old = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return []
+    if not isinstance(old, dict) or "started" not in old:
+        return []
+    runs = [r for r in old.get("previous_runs", []) if isinstance(r, dict)]
+    runs.append({k: old.get(k) for k in _RUN_FIELDS})
+    return runs[-MAX_PREVIOUS_RUNS:]
 
 
 def _dist_version(name: str) -> str | None:
