@@ -328,9 +328,10 @@ def test_predict_card_on_a_mixture_prints_the_mixture_prediction(tmp_path):
 
 
 def test_generalised_groups_average_the_realisations():
-    from thermodem.report.generalised import generalised_groups, group_of
+    from thermodem.report.generalised import generalised_groups
+    from thermodem.report.match import base_name
 
-    assert [group_of(s) for s in ("w3_1", "medium1000.a", "gp_12", "dense")] == [
+    assert [base_name(s) for s in ("w3_1", "medium1000.a", "gp_12", "dense")] == [
         "w3", "medium1000", "gp", "dense",
     ]  # fmt: skip
     rows = [

@@ -4,7 +4,8 @@ A random sample with a ``size_distribution`` takes eq. T8 (:mod:`thermodem.theor
 material, uniform contact strain, contacts shared as n_i n_j (R_i + R_j)^2); one with ``species``
 (a mixture) eq. T28 (:mod:`thermodem.theory_mix`: equal contact forces, the closure the DEM
 mixtures follow, docs/theory.md); other samples none. Used by the run summaries
-(``runner.summary``), their terminal table (``report.sizes``) and ``predict --card``. Light:
+(``runner.summary``), their terminal table (``report.sizes``) and ``predict --card``:
+:func:`distributions` once per card, then :func:`columns` (or :func:`predict`) per heating. Light:
 the card models and numpy; works on a card's JSON mapping (as summaries and results folders
 hold it).
 """
@@ -31,18 +32,24 @@ def distributions(card: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-def generalised(card: Mapping[str, Any], sample: str, p_T: float, dT: float, P: float) -> Any:
-    """The generalised prediction (``theory.HeatedStress``) for a heating row of ``sample``:
-    T8 for a size distribution, T28 (theory_mix, equal contact forces) for a mixture; None for
-    other samples."""
+def predict(dist: Any, material: Mapping[str, Any], p_T: float, dT: float, P: float) -> Any:
+    """The generalised prediction (``theory.HeatedStress``) of one heating of a sample whose
+    entry of :func:`distributions` is ``dist``: T8 for a size distribution (with the card's
+    ``material`` mapping), T28 (theory_mix, equal contact forces) for a mixture."""
     from thermodem import theory, theory_mix, theory_poly
     from thermodem.species import Mixture
 
-    dist = distributions(card).get(sample)
-    if dist is None:
-        return None
     if isinstance(dist, Mixture):  # equal contact forces (T28): what the DEM mixtures show
         return theory_mix.predict_mix(p_T, dT, P, dist.components(), overlap=MIXTURE_OVERLAP)
-    mat = card.get("material", {})
-    M = float(theory.material_variable(mat["G_GPa"] * 1e9, mat["nu"]))
-    return theory_poly.predict_poly(p_T, dT, M, P, float(mat["alpha_per_K"]), *dist.nodes())
+    M = float(theory.material_variable(material["G_GPa"] * 1e9, material["nu"]))
+    return theory_poly.predict_poly(p_T, dT, M, P, float(material["alpha_per_K"]), *dist.nodes())
+
+
+def columns(
+    dist: Any, material: Mapping[str, Any], p_T: float, dT: float, P: float, dp_kPa: Any
+) -> dict[str, Any]:
+    """A heating row's generalised columns: ``dp_generalised_kPa`` and its difference from the
+    DEM's ``dp_kPa``, ``difference_generalised_percent`` (None where dp_DEM is 0 or missing)."""
+    dp_gen = float(predict(dist, material, p_T, dT, P).dp_Pa) / 1e3
+    diff = None if not dp_kPa else (dp_gen - dp_kPa) / dp_kPa * 100.0
+    return {"dp_generalised_kPa": dp_gen, "difference_generalised_percent": diff}

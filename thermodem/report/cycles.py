@@ -21,11 +21,10 @@ from __future__ import annotations
 
 import csv
 import io
-import statistics
 from dataclasses import dataclass, field
 from typing import Any
 
-from thermodem.report.rows import MISSING, fmt, group, num
+from thermodem.report.rows import MISSING, fmt, group, mean_sd, num
 
 # per segment: averaged over the realisations (mean, sd)
 SEGMENT_COLUMNS = (
@@ -90,13 +89,6 @@ class Series:
         return f"{self.group}, p_T = {fmt(self.p_T_target_kPa, 0)} kPa, path {self.path}"
 
 
-def _mean_sd(values: list[Any]) -> tuple[float | None, float | None]:
-    vals = [v for v in (num(x) for x in values) if v is not None]
-    if not vals:
-        return None, None
-    return statistics.fmean(vals), statistics.stdev(vals) if len(vals) > 1 else None
-
-
 def path_series(rows: list[dict[str, Any]]) -> list[Series]:
     """Every (card, group, p_T target, path) of the segment rows, realisations combined."""
     buckets: dict[tuple, dict[int, list[dict[str, Any]]]] = {}
@@ -109,7 +101,7 @@ def path_series(rows: list[dict[str, Any]]) -> list[Series]:
     for (card, label, p_T, path), by_seg in buckets.items():
         segments = [_segment(k, by_seg[k]) for k in sorted(by_seg)]
         first = by_seg[min(by_seg)]
-        mean, sd = _mean_sd([r.get("p_T_kPa") for r in first])
+        mean, sd = mean_sd([r.get("p_T_kPa") for r in first])
         sizes = sorted({int(r["n_particles"]) for r in first if r.get("n_particles")})
         out.append(
             Series(card, label, p_T, path, str(first[0].get("boundary", "fixed_cell")),
@@ -124,7 +116,7 @@ def _segment(k: int, rs: list[dict[str, Any]]) -> Segment:
     r0 = rs[0]
     seg = Segment(k, float(r0["T_start_K"]), float(r0["T_end_K"]), r0.get("cycle_end"), n=len(rs))
     for col in SEGMENT_COLUMNS:
-        seg.mean[col], seg.sd[col] = _mean_sd([r.get(col) for r in rs])
+        seg.mean[col], seg.sd[col] = mean_sd([r.get(col) for r in rs])
     seg.converged = sum(1 for r in rs if r.get("converged") is True)
     seg.contacts_open = sum(1 for r in rs if r.get("contacts_open") is True)
     return seg

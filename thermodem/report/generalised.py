@@ -3,8 +3,8 @@
 For every heating row of a summary that carries the generalised prediction (a sample with a
 ``size_distribution``: eq. T8; with ``species``: eq. T28 of docs/theory.md; the column
 ``difference_generalised_percent`` of ``runner.summary``), :func:`generalised_groups` gathers the
-realisations of one sample (the names ``w3_1``, ``w3_2``, ... share the group ``w3``) at one
-(p_T target, ΔT, mode) and gives the mean and standard deviation of the DEM's dp and of both
+realisations of one sample (``match.base_name``: ``w3_1``, ``w3_2``, ... share the group
+``w3``) at one (p_T target, ΔT, mode) and gives the mean and standard deviation of the DEM's dp and of both
 differences (dp_pred - dp_DEM) / dp_DEM: eq. (14) (a mixture: with its mean values, T26) and the
 generalised prediction, as Tables 5-6 measure them. ``thermodem table`` writes them into
 tables.md (:func:`generalised_table`) and ``generalised.csv`` (:func:`generalised_csv`).
@@ -14,23 +14,13 @@ from __future__ import annotations
 
 import csv
 import io
-import re
-import statistics
 from typing import Any
 
+from thermodem.report.match import base_name
+from thermodem.report.rows import mean_sd
 from thermodem.report.tables import PlainTable
 
-_REALISATION = re.compile(r"([._-](\d+|[a-z]))$")  # w3_1 -> w3, medium1000.a -> medium1000
 BAND = 7.0  # |difference| the paper's monodisperse packings keep eq. (14) within (issue 24)
-
-
-def group_of(sample: str) -> str:
-    """The sample's group: its name without a trailing realisation number or letter."""
-    return _REALISATION.sub("", sample) or sample
-
-
-def _stats(vals: list[float]) -> tuple[float, float | None]:
-    return statistics.fmean(vals), statistics.stdev(vals) if len(vals) > 1 else None
 
 
 def generalised_groups(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -41,14 +31,14 @@ def generalised_groups(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
             continue
         if r.get("difference_percent") is None:
             continue
-        k = (r.get("card"), group_of(str(r.get("sample"))), r.get("p_T_target_kPa"), r["dT_K"],
+        k = (r.get("card"), base_name(str(r.get("sample"))), r.get("p_T_target_kPa"), r["dT_K"],
              r.get("mode"))  # fmt: skip
         keyed.setdefault(k, []).append(r)
     out = []
     for (card, group, p_T, dT, mode), rs in keyed.items():
-        dp = _stats([r["dp_kPa"] for r in rs])
-        eq = _stats([r["difference_percent"] for r in rs])
-        gen = _stats([r["difference_generalised_percent"] for r in rs])
+        dp = mean_sd([r["dp_kPa"] for r in rs])
+        eq = mean_sd([r["difference_percent"] for r in rs])
+        gen = mean_sd([r["difference_generalised_percent"] for r in rs])
         out.append(
             {
                 "card": card,

@@ -83,6 +83,15 @@ def load_rows(
     return rows
 
 
+def mean_sd(values: list[Any]) -> tuple[float | None, float | None]:
+    """Mean and sample standard deviation of the numbers among ``values`` (a realisation
+    group's); (None, None) without any, sd None for one."""
+    vals = [v for v in (num(x) for x in values) if v is not None]
+    if not vals:
+        return None, None
+    return statistics.fmean(vals), statistics.stdev(vals) if len(vals) > 1 else None
+
+
 def group(r: dict[str, Any]) -> str:
     """The realisation group of row ``r``: its paper row as the paper prints it (Dense, FCC) or,
     for a sample not compared with the paper, ``<card>/<sample without suffix>``."""

@@ -14,14 +14,12 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from thermodem.generalise import MIXTURE_OVERLAP, generalised  # noqa: F401 (re-exported)
-
 
 def generalised_rows(card: Mapping[str, Any], rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """The heating rows of polydisperse samples, with ``dp_generalised_kPa`` and
     ``difference_generalised_percent`` added (rows without a measured e_T, Z_T are skipped)."""
     from thermodem import theory
-    from thermodem.generalise import distributions
+    from thermodem.generalise import columns, distributions
 
     dists = distributions(card)
     if not dists:
@@ -31,11 +29,8 @@ def generalised_rows(card: Mapping[str, Any], rows: list[dict[str, Any]]) -> lis
         if r.get("stage") != "heat" or r.get("sample") not in dists or r.get("e_T") is None:
             continue
         P = float(theory.packing_variable(r["e_T"], r["Z_T"]))
-        pred = generalised(card, r["sample"], r["p_T_Pa"], r["dT_K"], P)
-        dp_gen = float(pred.dp_Pa) / 1e3
-        dp = r.get("dp_kPa")
-        diff = None if not dp else 100.0 * (dp_gen - dp) / dp
-        out.append({**r, "dp_generalised_kPa": dp_gen, "difference_generalised_percent": diff})
+        args = (dists[r["sample"]], card.get("material", {}), r["p_T_Pa"], r["dT_K"], P)
+        out.append({**r, **columns(*args, r.get("dp_kPa"))})
     return out
 
 

@@ -42,10 +42,11 @@ def summary_rows(
     """One row per (sample, stage) of the card with a record: every observable, and for heating
     rows the analytical eq. (14) value from the sample's measured p_T, e_T, Z_T and the difference
     (dp_analytical - dp_DEM) / dp_DEM [%] with dp_DEM = p_heated - p_T measured."""
-    from thermodem import theory
+    from thermodem import generalise, theory
 
     kinds = {s.name: s.packing.kind for s in card.samples}
-    mixes = {s.name: getattr(s.packing, "mixture", None) for s in card.samples}
+    dump = card.model_dump(mode="json")
+    dists = generalise.distributions(dump)  # the samples with a generalised prediction
     rows: list[dict[str, Any]] = []
     for t in tasks:
         rec = records.get(t.key)
@@ -77,14 +78,16 @@ def summary_rows(
                 P = float(theory.packing_variable(e_T, Z_T))
                 # eq. (14) from the measured state (generalised for a temperature table; a
                 # mixture's with the solid-volume means of M and alpha: theory_mix.mean_values)
-                pred = _eq14(card, mixes.get(t.sample), p_T, t.dT_K, P)
+                pred = _eq14(card, dists.get(t.sample), p_T, t.dT_K, P)
                 row["p_analytical_kPa"] = float(pred.p_Pa) / 1e3
                 row["dp_analytical_kPa"] = float(pred.dp_Pa) / 1e3
                 dp = obs["dp_kPa"]
                 row["difference_percent"] = (
                     (row["dp_analytical_kPa"] - dp) / dp * 100.0 if dp != 0 else None
                 )
-                row.update(_generalised(card, t.sample, p_T, t.dT_K, P, dp))
+                if t.sample in dists:  # T8 or T28 and its difference, as columns
+                    args = (dists[t.sample], dump["material"], p_T, t.dT_K, P, dp)
+                    row.update(generalise.columns(*args))
         if t.kind == "segment":
             row.update(_segment_columns(card, t, rec))
         row["wall_s"] = rec.get("wall_s")
@@ -94,30 +97,16 @@ def summary_rows(
     return rows
 
 
-def _generalised(
-    card: ExperimentCard, sample: str, p_T: float, dT: float, P: float, dp_kPa: float
-) -> dict[str, Any]:
-    """A size distribution's or a mixture's generalised prediction (thermodem.generalise:
-    T8 or T28) and its difference from the DEM, as columns; nothing for other samples."""
-    from thermodem.generalise import generalised
-
-    pred = generalised(card.model_dump(mode="json"), sample, p_T, dT, P)
-    if pred is None:
-        return {}
-    dp_gen = float(pred.dp_Pa) / 1e3
-    diff = (dp_gen - dp_kPa) / dp_kPa * 100.0 if dp_kPa != 0 else None
-    return {"dp_generalised_kPa": dp_gen, "difference_generalised_percent": diff}
-
-
-def _eq14(card: ExperimentCard, mixture: Any, p_T: float, dT: float, P: float) -> Any:
-    """Eq. (14) for a heating row: the card's material, or a mixture's mean values."""
+def _eq14(card: ExperimentCard, dist: Any, p_T: float, dT: float, P: float) -> Any:
+    """Eq. (14) for a heating row: the card's material, or for a mixture (``dist``, the
+    sample's entry of ``generalise.distributions``) its mean values."""
     from thermodem import theory
-
-    if mixture is None:
-        return card.material.heated_stress(p_T, dT, P)
+    from thermodem.species import Mixture
     from thermodem.theory_mix import mean_values
 
-    M, alpha = mean_values(mixture.components())
+    if not isinstance(dist, Mixture):
+        return card.material.heated_stress(p_T, dT, P)
+    M, alpha = mean_values(dist.components())
     return theory.predict(p_T, dT, M, P, alpha)
 
 
