@@ -39,7 +39,7 @@ import numpy as np
 
 from thermodem import theory
 from thermodem.budget.pairs import Pairs, hertz, near_pairs
-from thermodem.dem.state import Material, State, pair_moduli
+from thermodem.dem.state import Material, State
 
 # = thermodem.dem.engine.HERTZ_OVERLAP_WARN (max overlap / R*); tests keep the two equal. Not
 # imported from there: this module stays free of numba.
@@ -166,7 +166,7 @@ def _check_dTs(dT_K: list[float], alpha: float) -> list[float]:
 
 class _Law:
     """The contact law's material side: E* of every near pair and each particle's alpha (one
-    material: scalars; a mixture: E* per pair from `pair_moduli`, alpha per particle), and the
+    material: scalars; a mixture: E* per pair from `State.moduli`, alpha per particle), and the
     (M, alpha) of step 1's eq. (14): the material's, or a mixture's solid-volume means."""
 
     def __init__(self, state: State, mat: Material) -> None:
@@ -176,26 +176,23 @@ class _Law:
             self.alpha = float(mat.alpha)
             self.eq14 = (self.E, self.alpha)
             return
-        mats = state.materials
         sp = state.species
         self.sp = sp
-        self.G = np.array([m.G for m in mats])
-        self.nu = np.array([m.nu for m in mats])
-        self.M = self.G / (1.0 - self.nu)
-        a = np.array([m.alpha for m in mats])
+        # E* of every species pair: the engine's own table (State.moduli holds 2 E*, exactly)
+        self.E_table = state.moduli()[..., 1] / 2.0
+        M = np.diagonal(self.E_table)  # M = G/(1-nu) of each species (like pairs)
+        a = np.array([m.alpha for m in state.materials])
         self.alpha = a[sp]  # per particle
         v = np.bincount(
             sp, weights=np.asarray(state.radius0, dtype=np.float64) ** 3, minlength=a.size
         )
         phi = v / v.sum()  # solid-volume fractions (eq. T26)
-        self.eq14 = (float(np.sum(phi * self.M)), float(np.sum(phi * a)))
+        self.eq14 = (float(np.sum(phi * M)), float(np.sum(phi * a)))
 
     def E_pairs(self, i: np.ndarray, j: np.ndarray) -> float | np.ndarray:
         if not self.mixed:
             return self.E
-        si, sj = self.sp[i], self.sp[j]
-        e, _ = pair_moduli(self.G[si], self.nu[si], self.G[sj], self.nu[sj])
-        return np.where(si == sj, self.M[si], e)  # like pairs: M exactly, as the engine
+        return self.E_table[self.sp[i], self.sp[j]]
 
     @property
     def alpha_max(self) -> float:
