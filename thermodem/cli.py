@@ -346,21 +346,10 @@ def predict(
             targets = _floats(target, "--target")
             pr.one_direction(dT, targets)
             names = [n for n in packing.split(",") if n.strip()] if packing else None
-            out = None
-            if card is not None and not delta:  # a card's size distribution: as --sizes
-                from thermodem.predict_card import sized_output
-
-                pr.card_material(card, {"--material": material, "--G": G, "--nu": nu,
-                                        "--alpha": alpha})  # fmt: skip
-                out = sized_output(
-                    card, p_T, _floats(dT, "--dT"), pr.packings(names, e, Z),
-                    forward=targets is None, digits=digits, as_json=as_json,
-                )  # fmt: skip
-            if out is None:
-                out = pr.command(
-                    p_T, _floats(dT, "--dT"), targets, names, e, Z, material, G, nu, alpha,
-                    delta=delta, digits=digits, as_json=as_json, card=card,
-                )  # fmt: skip
+            out = pr.command(
+                p_T, _floats(dT, "--dT"), targets, names, e, Z, material, G, nu, alpha,
+                delta=delta, digits=digits, as_json=as_json, card=card,
+            )  # fmt: skip
     except ValueError as exc:  # TheoryInputError, SnapshotError: the message names the input
         _fail(str(exc))
     _print_output(out)

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from thermodem import theory
+from thermodem.predict_card import card_material, table_note
 
 PAPER_PACKINGS = ("fcc", "sc", "dense", "medium", "loose")
 RANDOM_PACKINGS = ("dense", "medium", "loose")
@@ -36,6 +37,10 @@ class MaterialSpec:
     card: Any = None
     # a card's mixture (``--card`` with species: thermodem.species.Mixture), predicted by T28
     mixture: Any = None
+    # a card's size distribution (``--card``: its first sized sample's thermodem.sizes.Sizes) and
+    # the name its table is headed with: printed as ``--sizes`` prints it (predict_card)
+    sizes: Any = None
+    sizes_name: str | None = None
 
     @property
     def table(self) -> Any:
@@ -188,23 +193,10 @@ def _heated(mat: MaterialSpec, p_T: float, dT: float, M: float, P: float) -> Any
     return mat.card.heated_stress(p_T, dT, P)  # as the card's own summaries (T15)
 
 
-def card_material(path: Any, clash: dict[str, Any]) -> MaterialSpec:
-    """``--card``: the material of an experiment card (see :mod:`thermodem.predict_card`)."""
-    from thermodem.predict_card import card_material as load
-
-    return load(path, clash)
-
-
 def _mix() -> Any:
     from thermodem import predict_mix
 
     return predict_mix
-
-
-def _table_note(t: Any) -> str:
-    from thermodem.predict_card import table_note
-
-    return table_note(t)
 
 
 def inverse(
@@ -297,7 +289,7 @@ def render(
     )
     heading = Text(
         f"{what}\n{mat.name}: {props}"
-        + (_table_note(mat.table) if mat.table is not None else "")
+        + (table_note(mat.table) if mat.table is not None else "")
         + (_mix().mixture_note(mat.mixture) if mat.mixture is not None else "")
     )
     table = Table()
@@ -421,13 +413,20 @@ def command(
     Returns the JSON text (``as_json``) or the rich table, and the Hertz-range warning if any;
     raises ValueError (bad input)."""
     one_direction(dT_K, targets_kPa)
+    if card is not None:
+        mat = card_material(card, {"--material": material_name, "--G": G_GPa, "--nu": nu,
+                                   "--alpha": alpha})  # fmt: skip
+        if mat.sizes is not None and not delta:  # a size distribution: as --sizes
+            from thermodem.predict_card import sized_output
+
+            packs = packings(packing_names, e, Z)
+            return sized_output(mat, p_T_kPa, dT_K, packs, forward=targets_kPa is None,
+                                digits=digits, as_json=as_json)  # fmt: skip
     for p_T in p_T_kPa:
         if p_T > P_MAX_KPA:
             raise ValueError(f"invalid p_T = {p_T:g} kPa: must be <= {P_MAX_KPA:g} kPa (10 GPa)")
     dTs = DEFAULT_DT_K if dT_K is None else dT_K
     if card is not None:
-        mat = card_material(card, {"--material": material_name, "--G": G_GPa, "--nu": nu,
-                                   "--alpha": alpha})  # fmt: skip
         if targets_kPa is not None and (mat.table is not None or mat.mixture is not None):
             raise ValueError("--target with a temperature-dependent material or a mixture is "
                              "not supported: give --dT")  # fmt: skip

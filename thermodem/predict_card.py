@@ -44,14 +44,16 @@ def card_material(path: Any, clash: dict[str, Any]) -> Any:
     m = card.material
     from thermodem.predict import MaterialSpec
 
+    sized = [x for x in card.samples if getattr(x.packing, "sizes", None) is not None]
     return MaterialSpec(
         name=f"{m.label} (from {path})", G_GPa=m.G_GPa, nu=m.nu, alpha_per_K=m.alpha_per_K,
-        card=m,
+        card=m, sizes=sized[0].packing.sizes if sized else None,
+        sizes_name=f"{m.label} (from {path}, sample {sized[0].name})" if sized else None,
     )  # fmt: skip
 
 
 def sized_output(
-    path: Any,
+    mat: Any,
     p_T_kPa: list[float],
     dT_K: list[float] | None,
     packs: list[Any],
@@ -60,34 +62,20 @@ def sized_output(
     digits: int | None,
     as_json: bool,
 ) -> Any:
-    """``predict --card`` on a card whose first sized sample has a size_distribution (and no
-    sample is a mixture): the ``--sizes`` table for it; None for other cards."""
-    from thermodem.card import CardError, load_card
-
-    try:
-        card = load_card(path)
-    except CardError as exc:
-        raise ValueError(str(exc)) from None
-    if any(getattr(s.packing, "mixture", None) is not None for s in card.samples):
-        return None
-    sized = [s for s in card.samples if getattr(s.packing, "sizes", None) is not None]
-    if not sized:
-        return None
+    """``predict --card`` on a card whose first sized sample has a size_distribution (``mat``,
+    from :func:`card_material`, carries it): the ``--sizes`` table for it."""
     if not forward:
         raise ValueError("--card with a size distribution prints dp [kPa] forward: give --dT")
-    m = card.material
-    if m.temperature_dependence is not None:
+    if mat.table is not None:
         raise ValueError(
             "--card: a size distribution with a temperature_dependence table is not supported "
             "yet (give one of the two)"
         )
-    from thermodem import predict_sizes
-    from thermodem.predict import MaterialSpec
+    import dataclasses
 
-    mat = MaterialSpec(
-        name=f"{m.label} (from {path}, sample {sized[0].name})", G_GPa=m.G_GPa, nu=m.nu,
-        alpha_per_K=m.alpha_per_K,
-    )  # fmt: skip
+    from thermodem import predict_sizes
+
+    plain = dataclasses.replace(mat, name=mat.sizes_name, card=None, sizes=None, sizes_name=None)
     return predict_sizes.command(
-        sized[0].packing.sizes, p_T_kPa, dT_K, mat, packs, digits=digits, as_json=as_json
+        mat.sizes, p_T_kPa, dT_K, plain, packs, digits=digits, as_json=as_json
     )
