@@ -138,8 +138,14 @@ def _read_material(r: _Reader, fallback: Material) -> Material:
     r.node("parameters/material", h5py.Group)
     spec = {"G": {"Pa"}, "nu": None, "density": {"kg m-3"}, "alpha": {"K-1", "1/K"}}
     vals = {name: r.scalar(f"parameters/material/{name}", unit) for name, unit in spec.items()}
+    return _physical(r, "parameters/material", vals)
+
+
+def _physical(r: _Reader, where: str, vals: dict[str, float]) -> Material:
+    """The Material of ``vals`` (G, nu, density, alpha), refused unless G > 0, density > 0 and
+    -1 < nu < 0.5."""
     if not (vals["G"] > 0 and vals["density"] > 0 and -1.0 < vals["nu"] < 0.5):
-        raise r.fail("parameters/material", f"unphysical material {vals}")
+        raise r.fail(where, f"unphysical material {vals}")
     return Material(**vals)
 
 
@@ -167,10 +173,10 @@ def _read_species(r: _Reader, base: str, n: int) -> tuple[np.ndarray | None, tup
         raise r.fail("parameters/species", "G, nu, density, alpha differ in length")
     if n and (sp.min() < 0 or sp.max() >= ns):
         raise r.fail(where, f"species index outside [0, {ns})")
-    mats = tuple(Material(**{k: float(c[q]) for k, c in cols.items()}) for q in range(ns))
-    for m in mats:
-        if not (m.G > 0 and m.density > 0 and -1.0 < m.nu < 0.5):
-            raise r.fail("parameters/species", f"unphysical material {vars(m)}")
+    mats = tuple(
+        _physical(r, "parameters/species", {k: float(c[q]) for k, c in cols.items()})
+        for q in range(ns)
+    )
     return sp.astype(np.int64), mats
 
 
