@@ -50,6 +50,9 @@ def _time_element(
     return g
 
 
+MATERIAL_UNITS = (("G", "Pa"), ("nu", None), ("density", "kg m-3"), ("alpha", "K-1"))
+
+
 def _scalar(group: h5py.Group, name: str, value: Any, unit: str | None = None) -> None:
     ds = group.create_dataset(name, data=value)
     if unit is not None:
@@ -164,16 +167,12 @@ def _write_parameters(
     _scalar(par, "time", np.float64(time), "s")
     _scalar(par, "step", np.int64(state.step))
     mg = par.create_group("material")
-    _scalar(mg, "G", np.float64(mat.G), "Pa")
-    _scalar(mg, "nu", np.float64(mat.nu))
-    _scalar(mg, "density", np.float64(mat.density), "kg m-3")
-    _scalar(mg, "alpha", np.float64(mat.alpha), "K-1")
+    for name, unit in MATERIAL_UNITS:
+        _scalar(mg, name, np.float64(getattr(mat, name)), unit)
     if state.mixed:  # one row per species (material above: species 0's)
         sg = par.create_group("species")
-        for name, unit in (("G", "Pa"), ("nu", None), ("density", "kg m-3"), ("alpha", "K-1")):
-            ds = sg.create_dataset(name, data=np.array([getattr(m, name) for m in state.materials]))
-            if unit is not None:
-                ds.attrs["unit"] = unit
+        for name, unit in MATERIAL_UNITS:
+            _scalar(sg, name, np.array([getattr(m, name) for m in state.materials]), unit)
     tg = par.create_group("text_observables")
     for name, value in text_obs.items():
         tg.attrs[name] = value
